@@ -70,14 +70,18 @@ def _default_apparatus() -> Apparatus:
     return load_apparatus()
 
 
+@lru_cache(maxsize=16)
 def _outline_wing(wing: Wing, n: int = 24) -> np.ndarray:
-    """(2n+1, 3) leading- and trailing-edge points and the tip, in the wing frame [m]."""
+    """(2n+1, 2) in-plane coordinates (x_w, y_w) [m] of leading- and trailing-edge points and
+    the tip (the outline lies in the wing's plane, z_w = 0); computed once per wing, read-only."""
     r = np.linspace(wing.root_offset_m, wing.length_m, n)
     c = wing.chord_m(r)
     x0 = wing.rotation_axis_chord_fraction
-    le = np.stack([x0 * c, r, np.zeros(n)], axis=-1)
-    te = np.stack([(x0 - 1.0) * c, r, np.zeros(n)], axis=-1)
-    return np.concatenate([le, te, [[0.0, wing.length_m, 0.0]]])
+    le = np.stack([x0 * c, r], axis=-1)
+    te = np.stack([(x0 - 1.0) * c, r], axis=-1)
+    out = np.concatenate([le, te, [[0.0, wing.length_m]]])
+    out.flags.writeable = False
+    return out
 
 
 def check_envelope(traj: Trajectory, wing: Wing, apparatus: Apparatus, side: str = "right") -> None:
@@ -91,24 +95,34 @@ def check_envelope(traj: Trajectory, wing: Wing, apparatus: Apparatus, side: str
             f"(lower omega_deg_s, or raise freq_hz)"
         )
     step = max(1, traj.t_s.size // 2000)
-    R_WS = by_columns(traj.wings[side].R_wing_to_stroke[::step])
-    R_SL = by_columns(traj.R_stroke_to_lab[::step])
-    n = R_WS.shape[-1]
-    # The outline lies in the wing's plane (z_w = 0), so the first two columns of R_WL = R_SL R_WS
-    # place it: (2, 3, T') of them, then one (P, 2) @ (2, 3T') product gives every point's lab
-    # coordinates; the origin, the same for every point of a sample, is added after the
-    # extremes over the outline.
-    in_plane = np.einsum("ijt,jkt->kit", R_SL, R_WS[:, :2]).reshape(2, 3 * n)
-    coords = _outline_wing(wing)[:, :2] @ in_plane  # (P, 3T'): reduced over P, contiguous in 3T'
-    origin = (traj.origin_lab_m[::step] + np.asarray(apparatus.origin_in_tank_m)).T
+    outline = _outline_wing(wing)
+    origin = traj.origin_lab_m[::step] + np.asarray(apparatus.origin_in_tank_m)  # (T', 3)
     dims = np.array([apparatus.tank_length_m, apparatus.tank_width_m, apparatus.tank_height_m])
-    low = (coords.min(axis=0).reshape(3, n) + origin).min(axis=1)
-    high = (coords.max(axis=0).reshape(3, n) + origin).max(axis=1)
-    for i, axis in enumerate(("length (x)", "width (y)", "height (z)")):
-        if low[i] < 0.0 or high[i] > dims[i]:
-            over = max(-low[i], high[i] - dims[i])
+    # No outline point is farther than `reach` from the origin, so a lab axis along which the
+    # origin's whole range stays `reach` inside both walls cannot be left (every axis of a run
+    # that only turns the plane, but the height with this wing and tank): only the others are
+    # placed point by point.
+    reach = float(np.sqrt((outline * outline).sum(axis=1)).max())
+    axes = [i for i in range(3) if origin[:, i].min() - reach < 0.0 or origin[:, i].max() + reach > dims[i]]
+    if not axes:
+        return
+    R_WS = by_columns(traj.wings[side].R_wing_to_stroke[::step])
+    R_SL = by_columns(traj.R_stroke_to_lab[::step])[axes]
+    n, k = R_WS.shape[-1], len(axes)
+    # The first two columns of R_WL = R_SL R_WS place the in-plane outline: (2, k, T') of them
+    # for the k lab axes, then one (P, 2) @ (2, k T') product gives every point's coordinates;
+    # the origin, the same for every point of a sample, is added after the extremes over the
+    # outline.
+    in_plane = np.einsum("ijt,jkt->kit", R_SL, R_WS[:, :2]).reshape(2, k * n)
+    coords = outline @ in_plane  # (P, k T'): reduced over P, contiguous in k T'
+    low = (coords.min(axis=0).reshape(k, n) + origin.T[axes]).min(axis=1)
+    high = (coords.max(axis=0).reshape(k, n) + origin.T[axes]).max(axis=1)
+    names = ("length (x)", "width (y)", "height (z)")
+    for j, i in enumerate(axes):
+        if low[j] < 0.0 or high[j] > dims[i]:
+            over = max(-low[j], high[j] - dims[i])
             raise InputError(
-                f"the wing leaves the tank along its {axis} by {over * 100:.1f} cm: the tank is "
+                f"the wing leaves the tank along its {names[i]} by {over * 100:.1f} cm: the tank is "
                 f"{dims[i] * 100:.0f} cm (lower velocity_m_s or the number of strokes)"
             )
 

@@ -75,15 +75,25 @@ class BladeMotion:
         return (self.x0_hat - np.asarray(xi, dtype=float)) * self.chord
 
 
-def blade_motion(traj: Trajectory, side: str, strips: SpanStrips, x0_hat: float, sl: slice = slice(None), R_cols=None) -> BladeMotion:
+def blade_motion(
+    traj: Trajectory, side: str, strips: SpanStrips, x0_hat: float, sl: slice = slice(None), R_cols=None, still: bool = False
+) -> BladeMotion:
     """Wing-frame kinematics of one wing over the samples ``sl`` of ``traj`` (``R_cols``: its
-    ``by_columns(R_wing_to_stroke[sl])`` if the caller has it already)."""
+    ``by_columns(R_wing_to_stroke[sl])`` if the caller has it already). ``still``: the caller
+    has found the plane's velocity identically zero over the run (``rig.model``'s dispatcher),
+    so that its acceleration is too: both are then read-only zeros, not read from ``traj``."""
     if R_cols is None:
         R_cols = by_columns(traj.wings[side].R_wing_to_stroke[sl])
     omega, omega_dot = traj.wing_rates(side, sl)
+    if still:
+        zero = np.broadcast_to(np.zeros(3), (R_cols.shape[-1], 3))
+        v_origin = a_origin = zero
+    else:
+        v_origin = _to_wing_or_zero(R_cols, traj.velocity_plane_stroke_m_s[sl])
+        a_origin = _to_wing_or_zero(R_cols, traj.accel_plane_stroke_m_s2[sl])
     return BladeMotion(
-        v_origin=_to_wing_or_zero(R_cols, traj.velocity_plane_stroke_m_s[sl]),
-        a_origin=_to_wing_or_zero(R_cols, traj.accel_plane_stroke_m_s2[sl]),
+        v_origin=v_origin,
+        a_origin=a_origin,
         omega=to_wing_by_columns(R_cols, omega),
         omega_dot=to_wing_by_columns(R_cols, omega_dot),
         r=strips.r_m,

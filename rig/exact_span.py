@@ -13,6 +13,11 @@ of the chord and of the radius, and its span sum is that function times a planfo
     rotational            F ∝ c² r     τ_x ∝ c² r²         τ_y ∝ c³ r
     added mass            the moments of ρπc²/4 and ρπc⁴/128 (rig.added_mass)
 
+The added mass and the wing's inertia need no span sum at run time: with the origin still, each
+is a constant (6, 9) matrix times nine products of the wing's angular velocity and acceleration,
+read off the components' own functions (``rig.quadratic_loads``), and one matrix product writes
+both.
+
 The per-sample factors come from the components' own functions — ``translational_wrench``,
 ``wake_wrench``, ``rotational_wrench`` with the coefficient set and ``Wing.cop_chord_fraction``
 — evaluated on one unit strip (``r = c = dr = 1``), whose wrench columns are exactly those
@@ -27,6 +32,7 @@ scaling so fails there.
 from __future__ import annotations
 
 from dataclasses import replace
+from functools import lru_cache
 
 import numpy as np
 
@@ -34,8 +40,9 @@ from robowing.kinematics.frames import by_columns
 from robowing.kinematics.trajectory import Trajectory
 from robowing.rig.added_mass import added_mass_sums_from_moments, added_mass_wrench
 from robowing.rig.body_loads import MassProperties, inertia_wrench_wing
-from robowing.rig.blade import blade_motion
+from robowing.rig.blade import BladeMotion, blade_motion
 from robowing.rig.coefficients import coefficient_set
+from robowing.rig.quadratic_loads import quadratic_basis, quadratic_load_matrix
 from robowing.rig.rotational import rotational_wrench
 from robowing.rig.span_moments import SpanMoments
 from robowing.rig.translational import strip_flow, translational_wrench
@@ -56,6 +63,31 @@ def translational_scale(M: SpanMoments) -> np.ndarray:
 def rotational_scale(M: SpanMoments) -> np.ndarray:
     """(6,) moments scaling the unit strip's rotational wrench columns (its F_x, F_y are 0)."""
     return np.array([M(2, 1), M(2, 1), M(2, 1), M(2, 2), M(3, 1), M(2, 1)])
+
+
+@lru_cache(maxsize=16)
+def added_mass_matrix(sums: tuple[float, ...], x0_hat: float) -> np.ndarray:
+    """(6, 9) added-mass wrench in W per ``rig.quadratic_loads`` basis, for the moments ``sums``
+    (``rig.added_mass.added_mass_sums_from_moments``) and a still origin."""
+
+    def load(omega, omega_dot):
+        zero = np.zeros_like(omega)
+        bm = BladeMotion(zero, zero, omega, omega_dot, UNIT_STRIP.r_m, UNIT_STRIP.chord_m, UNIT_STRIP.width_m, x0_hat)
+        return added_mass_wrench(bm, 1.0, sums)
+
+    return quadratic_load_matrix(load)
+
+
+def inertia_matrix(mass: MassProperties) -> np.ndarray:
+    """(6, 9) inertial wrench in W per ``rig.quadratic_loads`` basis, for a still origin."""
+    key = (mass.mass_kg, tuple(mass.first_moment_wing.tolist()), tuple(mass.inertia_wing.ravel().tolist()))
+    return _inertia_matrix(key)
+
+
+@lru_cache(maxsize=16)
+def _inertia_matrix(key) -> np.ndarray:
+    mass = MassProperties(key[0], np.array(key[1]), np.array(key[2]).reshape(3, 3))
+    return quadratic_load_matrix(lambda omega, omega_dot: inertia_wrench_wing(omega, omega_dot, np.zeros_like(omega), mass))
 
 
 def _scale_into(unit: np.ndarray, scale: np.ndarray, out: np.ndarray) -> None:
@@ -87,12 +119,14 @@ def exact_hydrodynamics(
     the first k samples' hydrodynamics (for ``density``) are known and copied
     (``rig.model.static_prefix_samples``).
     """
-    on = [c for c in ("translational", "rotational", "added_mass", "wake") if c in cfg.components]
+    # The block's order: the components that need the flow, then the added mass and the inertia,
+    # adjacent, which one matrix product writes (rig.quadratic_loads).
+    on = [c for c in ("translational", "rotational", "wake", "added_mass") if c in cfg.components]
     T = traj.t_s.size
     start = 0 if prefix is None else prefix[0]
     cs = coefficient_set(cfg.coefficients)
     R_cols = by_columns(traj.wings[side].R_wing_to_stroke)
-    bm_run = blade_motion(traj, side, UNIT_STRIP, wing.rotation_axis_chord_fraction, R_cols=R_cols)
+    bm_run = blade_motion(traj, side, UNIT_STRIP, wing.rotation_axis_chord_fraction, R_cols=R_cols, still=True)
     bm = bm_run if start == 0 else replace(
         bm_run, v_origin=bm_run.v_origin[start:], a_origin=bm_run.a_origin[start:], omega=bm_run.omega[start:], omega_dot=bm_run.omega_dot[start:]
     )
@@ -102,7 +136,8 @@ def exact_hydrodynamics(
     # of the rotated block (columns contiguous, as every wrench of the force model).
     n_out = len(on) + (mass is not None)
     wing_frame = np.empty((n_out, 6, T))  # every row below is written whole (or zeroed)
-    wing_frame[: len(on), :, :start] = 0.0  # the known prefix, copied in after the rotation
+    n_flow = len([c for c in on if c != "added_mass"])
+    wing_frame[:n_flow, :, :start] = 0.0  # the known prefix, copied in after the rotation
     tail = wing_frame[:, :, start:]
     if "translational" in on or "wake" in on:
         unit_tr = translational_wrench(bm, flow, 1.0, cs)
@@ -121,11 +156,16 @@ def exact_hydrodynamics(
     if "rotational" in on:
         unit_rot = rotational_wrench(bm, flow, 1.0, cfg.rotational_coefficient(wing))
         _scale_into(unit_rot, density * rotational_scale(moments), tail[on.index("rotational")])
+    quadratic = []  # (6, 9) matrices of the last rows of the block, in order
     if "added_mass" in on:
-        sums = added_mass_sums_from_moments(moments, wing.rotation_axis_chord_fraction, density)
-        added_mass_wrench(bm, 1.0, sums, out=tail[on.index("added_mass")].T)
+        quadratic.append(added_mass_matrix(added_mass_sums_from_moments(moments, wing.rotation_axis_chord_fraction, density), wing.rotation_axis_chord_fraction))
     if mass is not None:
-        inertia_wrench_wing(bm_run.omega, bm_run.omega_dot, bm_run.a_origin, mass, out=wing_frame[-1].T)
+        quadratic.append(inertia_matrix(mass))
+    if quadratic:
+        # Over the whole run (a known prefix of the added mass is overwritten below).
+        basis = quadratic_basis(bm_run.omega.T, bm_run.omega_dot.T)
+        rows = wing_frame[n_out - len(quadratic) :].reshape(6 * len(quadratic), T)
+        np.matmul(np.concatenate(quadratic), basis, out=rows)
     # v_S = R v_W for the force and the torque of every component at once: (2C, 3, T) vectors
     # by (3, 3, T) matrices, all contiguous along T — about half numpy's matmul of (C, T, 2, 3)
     # by (T, 3, 3), which pays its overhead per 2x3 matrix.

@@ -152,6 +152,36 @@ def test_a_translation_out_of_the_tank_is_refused(wing):
         check_envelope(traj, wing, Apparatus())
 
 
+@pytest.mark.parametrize("axis,omega,vel", [("roll", 14.0, 0.0), ("yaw", 10.0, 0.0), ("x", 0.0, 0.05), ("y", 0.0, 0.05)])
+def test_the_envelope_check_decides_as_every_outline_point_placed_in_the_lab(axis, omega, vel, wing):
+    # check_envelope skips a lab axis the wing cannot reach (origin ± the outline's farthest
+    # point); against every outline point placed at every sample by the row-major matrices,
+    # in tanks shrunk around the wing's own extent until it leaves along one axis or another.
+    from robowing.rig.apparatus import _outline_wing
+
+    traj = build_trajectory(MotionSpec.from_deg(0.3, axis, omega_deg_s=omega, velocity_m_s=vel, sample_rate_hz=50))
+    assert traj.t_s.size < 4000  # the check then looks at every sample, as this test does
+    pts = np.concatenate([_outline_wing(wing), np.zeros((len(_outline_wing(wing)), 1))], axis=1)
+    R_wl = np.einsum("tij,tjk->tik", traj.R_stroke_to_lab, traj.wings["right"].R_wing_to_stroke)
+    centre = np.array(Apparatus().origin_in_tank_m)
+    lab = np.einsum("tij,pj->tpi", R_wl, pts) + (traj.origin_lab_m + centre)[:, None, :]
+    half = np.maximum(lab.max(axis=(0, 1)) - centre, centre - lab.min(axis=(0, 1)))  # the wing's reach about the centre
+    names = ("length", "width", "height")
+
+    def tank(factors):  # centred on the origin, each side `factor` times the wing's extent
+        size = 2 * half * np.asarray(factors)
+        return Apparatus(tank_length_m=size[0], tank_width_m=size[1], tank_height_m=size[2], origin_in_tank_m=tuple(size / 2))
+
+    if vel == 0.0:
+        check_envelope(traj, wing, Apparatus())  # the real tank: x and y skipped by the reach bound
+    check_envelope(traj, wing, tank((1.01, 1.01, 1.01)))  # every axis placed point by point
+    for j in range(3):
+        tight = [1.01, 1.01, 1.01]
+        tight[j] = 0.99
+        with pytest.raises(InputError, match=f"leaves the tank along its {names[j]}"):
+            check_envelope(traj, wing, tank(tight))
+
+
 def test_the_paper_protocol_fits_the_apparatus(wing):
     for axis in ("roll", "pitch", "yaw"):
         for n, w in [(0.15, 8.0), (0.45, 8.0), (0.4, 14.0)]:
