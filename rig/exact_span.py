@@ -21,7 +21,8 @@ both.
 The per-sample factors come from the components' own functions — ``translational_wrench``,
 ``wake_wrench``, ``rotational_wrench`` with the coefficient set and ``Wing.cop_chord_fraction``
 — evaluated on one unit strip (``r = c = dr = 1``), whose wrench columns are exactly those
-factors; each column is then scaled by its moment. So the formulas live in one place, and the
+factors; each column is then scaled by its moment (in the same pass: ``strip_wrench_wing``'s
+``scale``). So the formulas live in one place, and the
 cost is O(T) instead of O(T × N), without the strip rule's error (the midpoint rule's error on
 the elliptic chord's square-root ends falls only as N^-1.5: 0.1–0.2 % at 40 strips). It rests
 on each component scaling with the chord and radius as in the table; ``tests/test_exact_span.py``
@@ -90,12 +91,6 @@ def _inertia_matrix(key) -> np.ndarray:
     return quadratic_load_matrix(lambda omega, omega_dot: inertia_wrench_wing(omega, omega_dot, np.zeros_like(omega), mass))
 
 
-def _scale_into(unit: np.ndarray, scale: np.ndarray, out: np.ndarray) -> None:
-    """``out[k] = unit[:, k] * scale[k]``: a (T,6) wrench with contiguous columns
-    (``kinematics.frames.empty_columns``) into a (6, T) block, one contiguous pass."""
-    np.multiply(unit.T, scale[:, None], out=out)
-
-
 def exact_hydrodynamics(
     traj: Trajectory,
     wing: Wing,
@@ -140,22 +135,20 @@ def exact_hydrodynamics(
     wing_frame[:n_flow, :, :start] = 0.0  # the known prefix, copied in after the rotation
     tail = wing_frame[:, :, start:]
     if "translational" in on or "wake" in on:
-        unit_tr = translational_wrench(bm, flow, 1.0, cs)
+        # Each wrench column of the unit strip times its moment, written straight into the block.
         scale = density * translational_scale(moments)
-        if "translational" in on:
-            _scale_into(unit_tr, scale, tail[on.index("translational")])
+        into = tail[on.index("translational")].T if "translational" in on else None
+        tr = translational_wrench(bm, flow, 1.0, cs, scale, into)
         if "wake" in on:
             _, B = wake_flow_wing(traj, side, cfg.wake_flow_fraction, cfg.wake_decay_strokes, slice(start, None), R_cols[:, :, start:])
             # A = 0: the plane has no velocity to leave behind. No wake yet (the first
             # half-stroke from rest): exactly zero.
             if B.any():
-                unit_wake = wake_wrench(bm, flow, (None, B), 1.0, cs, wing.cop_chord_fraction, unit_tr)
-                _scale_into(unit_wake, scale, tail[on.index("wake")])
+                wake_wrench(bm, flow, (None, B), 1.0, cs, wing.cop_chord_fraction, tr, scale, tail[on.index("wake")].T)
             else:
                 tail[on.index("wake")] = 0.0
     if "rotational" in on:
-        unit_rot = rotational_wrench(bm, flow, 1.0, cfg.rotational_coefficient(wing))
-        _scale_into(unit_rot, density * rotational_scale(moments), tail[on.index("rotational")])
+        rotational_wrench(bm, flow, 1.0, cfg.rotational_coefficient(wing), density * rotational_scale(moments), tail[on.index("rotational")].T)
     quadratic = []  # (6, 9) matrices of the last rows of the block, in order
     if "added_mass" in on:
         quadratic.append(added_mass_matrix(added_mass_sums_from_moments(moments, wing.rotation_axis_chord_fraction, density), wing.rotation_axis_chord_fraction))

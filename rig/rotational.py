@@ -49,10 +49,11 @@ def trailing_edge_rotational_coefficient(c_rot: float, x0_hat: float) -> float:
     return math.pi * (1.0 - 2.0 * x0_hat) - c_rot
 
 
-def rotational_wrench(bm: BladeMotion, flow: StripFlow, rho: float, c_rot: float) -> np.ndarray:
-    """(T,6) wrench in W about the origin [N, N·m]; ``c_rot`` is the flow-from-the-LE value."""
+def rotational_wrench(bm: BladeMotion, flow: StripFlow, rho: float, c_rot: float, scale=None, out=None) -> np.ndarray:
+    """(T,6) wrench in W about the origin [N, N·m]; ``c_rot`` is the flow-from-the-LE value
+    (``scale``, ``out``: ``rig.strip_loads.strip_wrench_wing``'s)."""
     alpha_dot = -bm.omega[:, 1:2]
     c_te = trailing_edge_rotational_coefficient(c_rot, bm.x0_hat)
     coeff = np.where(flow.u_c >= 0.0, c_rot, c_te)  # (T,N): which edge the flow meets first
     F_z = (coeff * rho) * flow.speed * alpha_dot * (bm.chord**2 * bm.width)
-    return strip_wrench_wing(bm.r, flow.d_cp, np.zeros_like(F_z), F_z)
+    return strip_wrench_wing(bm.r, flow.d_cp, np.zeros_like(F_z), F_z, scale, out)

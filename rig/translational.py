@@ -53,8 +53,9 @@ def strip_flow(bm: BladeMotion, u_c, u_n, cop_fraction) -> StripFlow:
     return StripFlow(u_c, u_n, speed, alpha, bm.chord_offset(cop_fraction(alpha)))
 
 
-def translational_wrench(bm: BladeMotion, flow: StripFlow, rho: float, cs: CoefficientSet) -> np.ndarray:
-    """(T,6) wrench in W about the origin [N, N·m] of the strips' lift and drag."""
+def translational_wrench(bm: BladeMotion, flow: StripFlow, rho: float, cs: CoefficientSet, scale=None, out=None) -> np.ndarray:
+    """(T,6) wrench in W about the origin [N, N·m] of the strips' lift and drag (``scale``,
+    ``out``: ``rig.strip_loads.strip_wrench_wing``'s)."""
     u_c, u_n = flow.u_c, flow.u_n
     k = (0.5 * rho) * flow.speed * (bm.chord * bm.width)
     cl, cd = cs.lift_drag(flow.alpha)
@@ -63,4 +64,4 @@ def translational_wrench(bm: BladeMotion, flow: StripFlow, rho: float, cs: Coeff
     # lift reversed twice (docs/frames.md, "Flow direction and force signs").
     F_x = k * (-cl * u_n - cd * u_c)
     F_z = k * (cl * u_c - cd * u_n)
-    return strip_wrench_wing(bm.r, flow.d_cp, F_x, F_z)
+    return strip_wrench_wing(bm.r, flow.d_cp, F_x, F_z, scale, out)

@@ -86,11 +86,14 @@ def wake_flow_wing(
     return A, to_wing_decayed(to_lab(b_past))
 
 
-def wake_wrench(bm: BladeMotion, flow: StripFlow, wake_flow, rho: float, cs: CoefficientSet, cop_fraction, translational) -> np.ndarray:
+def wake_wrench(bm: BladeMotion, flow: StripFlow, wake_flow, rho: float, cs: CoefficientSet, cop_fraction, translational, scale=None, out=None) -> np.ndarray:
     """(T,6) wake wrench in W: the translational wrench with the flow relative to the wake,
-    minus ``translational``, the wrench already computed without it. ``wake_flow = (A, B)``;
-    ``A`` None when it is zero (a plane that does not translate leaves no uniform flow)."""
+    minus ``translational``, the wrench already computed without it (with the same ``scale``,
+    ``rig.strip_loads.strip_wrench_wing``'s, as is ``out``). ``wake_flow = (A, B)``; ``A``
+    None when it is zero (a plane that does not translate leaves no uniform flow)."""
     A, B = wake_flow
     uc = flow.u_c - (B[:, 0:1] * bm.r if A is None else A[:, 0:1] + B[:, 0:1] * bm.r)
     un = flow.u_n - (B[:, 2:3] * bm.r if A is None else A[:, 2:3] + B[:, 2:3] * bm.r)
-    return translational_wrench(bm, strip_flow(bm, uc, un, cop_fraction), rho, cs) - translational
+    w = translational_wrench(bm, strip_flow(bm, uc, un, cop_fraction), rho, cs, scale, out)
+    w -= translational
+    return w
