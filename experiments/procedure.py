@@ -39,7 +39,7 @@ paper's smallest signals (docs/sensor.md quotes its output).
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
@@ -174,8 +174,14 @@ def play_wings(
     # A given fluid object stands for condition.fluid (a study's worker gets values, not paths).
     media = [fluid if (fluid is not None and name == condition.fluid) else _fluid(name) for name in fluids]
     right = play_fluids(spec, "right", media, wing, cfg)
-    # The left wing's play shares the right's hydrodynamics until the plane moves (same to round-off).
-    left = play_fluids(spec, "left", media, wing, cfg, reuse=right[0])
+    if spec.mirrored() == spec:
+        # The motion is its own mirror image (a pitch run, a translation along x or z, still
+        # strokes; no per-wing controls): the apparatus plays the left wing exactly as it played
+        # the right, so its results are the right's (read-only, as every rig array).
+        left = [replace(r, mirrored=True) for r in right]
+    else:
+        # The left wing's play shares the right's hydrodynamics until the plane moves (same to round-off).
+        left = play_fluids(spec, "left", media, wing, cfg, reuse=right[0])
     return cfg, {"right": dict(zip(fluids, right)), "left": dict(zip(fluids, left))}
 
 

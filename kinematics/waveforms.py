@@ -72,9 +72,9 @@ class Waveform:
         sin_t, cos_t = sin_cos(theta)  # one vectorised tangent for both (kinematics.trig)
         x, dx, ddx = sin_t, TWO_PI * cos_t, -(TWO_PI**2) * sin_t
         A, K = self.amplitude_rad, self.shape
-        if self.kind == "sinusoid":
-            g, dg, ddg = x, np.ones_like(x), np.zeros_like(x)
-        elif self.kind == "square":
+        if self.kind == "sinusoid":  # g = x: the chain rule's factors are 1 and 0 (the same numbers)
+            return self.offset_rad + A * x, A * dx, A * ddx
+        if self.kind == "square":
             th = np.tanh(K * x)
             sech2 = 1.0 - th**2
             norm = 1.0 / math.tanh(K)

@@ -12,6 +12,7 @@ import pytest
 from robowing.experiments.condition import RunCondition
 from robowing.experiments.procedure import measure, measure_runs, run_rig
 from robowing.kinematics.config import InputError
+from robowing.kinematics.frames import mirror_wrench
 from robowing.sensor_model.params import load_sensor
 
 FS = 200.0  # tests run at 200 Hz; the default is 1 kHz
@@ -63,6 +64,27 @@ def test_each_wing_played_on_the_right_apparatus_is_mirrored_back_onto_the_true_
         scale = np.abs(true_side).max(axis=0)
         assert np.all(np.abs(m.wrench_measured_stroke[side] - share * true_side) <= 1e-9 * scale)
 
+
+
+@pytest.mark.parametrize("axis,omega", [("pitch", 6.0), ("none", 0.0)])
+def test_a_motion_that_is_its_own_mirror_image_gives_the_left_wing_the_right_wings_play(axis, omega):
+    """play_wings gives the left wing the right's results when the mirrored motion is the motion
+    itself: the same numbers as the apparatus playing the mirrored left wing afresh, and each
+    wing's measurement still draws its own noise."""
+    from robowing.rig.apparatus import play_fluids
+
+    cond = _cond(axis, 0.3, omega, n_trailing=0)
+    runs = run_rig(cond)
+    spec = cond.motion()
+    assert spec.mirrored() == spec
+    fresh = play_fluids(spec, "left", [runs.played["left"][f].fluid for f in runs.fluids], runs.played["left"][runs.fluids[0]].wing, runs.config)
+    for f, r in zip(runs.fluids, fresh):
+        shared = runs.played["left"][f]
+        assert shared.mirrored and r.mirrored
+        for c, w in r.wrench_stroke["right"].items():
+            np.testing.assert_array_equal(shared.wrench_stroke["right"][c], w, err_msg=c)
+    m = measure_runs(runs, noise=True, cutoff_hz=NO_LOWPASS, seed=3)
+    assert not np.array_equal(m.wrench_measured_stroke["right"], mirror_wrench(m.wrench_measured_stroke["left"]))
 
 def test_air_tare_removes_gravity_and_inertia_exactly(yaw_runs):
     runs = run_rig(yaw_runs.condition, components=("gravity", "inertia"))
