@@ -4,7 +4,9 @@
 wings played on the apparatus (the left one mirrored), in oil and in air, 1 kHz, 3 strokes per
 run (2 symmetric + 1 measured): per condition what ``experiments.procedure.run_rig`` does —
 the trajectory, the envelope check, the hydrodynamics and the body loads, for both wings and
-both fluids. Measured side by side in the same call:
+both fluids (a pitch run is its own mirror image, so its left wing gets the right wing's play,
+as in every sweep; ``time_samples_x_wings`` counts both wings). Measured side by side in the
+same call:
 
 * the protocol with the default span integration (exact for every one of these runs: the plane
   turns about its origin) and with the 40-strip model forced (``span_integration="strips"``),
