@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+from dataclasses import replace
 import math
 
 import numpy as np
@@ -72,6 +73,24 @@ def test_exact_path_equals_the_strip_model_on_the_same_nodes_and_weights(name, w
             assert np.abs(a - b).max() <= 1e-12 * peak, (name, side, c)
         # One angle of attack for every strip.
         assert np.abs(strips.alpha_rad[side] - exact.alpha_rad[side]).max() < 1e-12
+
+
+@pytest.mark.parametrize(
+    "components",
+    [("added_mass",), ("inertia",), ("added_mass", "inertia"), ("wake",), ("rotational", "gravity"), ("translational", "added_mass", "buoyancy")],
+)
+def test_any_subset_of_components_lays_out_the_exact_block_as_the_strip_model_computes_it(components, wing, oil):
+    # The exact path's block holds the flow components, then the added mass and the inertia
+    # written by one matrix product: whichever of them are on, each is the strip model's.
+    traj = build_trajectory(MotionSpec(freq_hz=0.35, omega_stroke_rad_s=ROTATIONS["non-principal"], sample_rate_hz=100.0))
+    nodes = _gauss_strips(wing)
+    cfg = RigConfig(components=components)
+    exact = simulate(traj, wing, oil, cfg, sides=("right",), quadrature=nodes)
+    strips = simulate(traj, wing, oil, replace(cfg, span_integration="strips"), sides=("right",), quadrature=nodes)
+    assert list(exact.wrench_stroke["right"]) == [c for c in COMPONENTS if c in components]
+    for c in components:
+        a, b = exact.wrench_stroke["right"][c], strips.wrench_stroke["right"][c]
+        assert np.abs(a - b).max() <= 1e-12 * np.abs(b).max(), c
 
 
 def test_strip_model_converges_to_the_exact_integral_as_strips_are_added(wing, oil):
