@@ -22,9 +22,9 @@ The per-sample factors come from the components' own functions — ``translation
 ``wake_wrench``, ``rotational_wrench`` with the coefficient set and ``Wing.cop_chord_fraction``
 — evaluated on one unit strip (``r = c = dr = 1``), whose wrench columns are exactly those
 factors; each column is then scaled by its moment (in the same pass: ``strip_wrench_wing``'s
-``scale``). So the formulas live in one place, and the
-cost is O(T) instead of O(T × N), without the strip rule's error (the midpoint rule's error on
-the elliptic chord's square-root ends falls only as N^-1.5: 0.1–0.2 % at 40 strips). It rests
+``scale``). So the formulas live in one place, and the cost is O(T) instead of O(T × N),
+without the strip rule's error (the midpoint rule's error on the elliptic chord's square-root
+ends falls only as N^-1.5: 0.1–0.2 % at 40 strips). It rests
 on each component scaling with the chord and radius as in the table; ``tests/test_exact_span.py``
 holds this path to the strip model on the same nodes and weights, so a component that stops
 scaling so fails there.
@@ -50,7 +50,7 @@ from robowing.rig.translational import strip_flow, translational_wrench
 from robowing.rig.wake import wake_flow_wing, wake_wrench
 from robowing.rig.wing import SpanStrips, Wing
 
-__all__ = ["exact_hydrodynamics", "UNIT_STRIP", "translational_scale", "rotational_scale"]
+__all__ = ["exact_hydrodynamics", "UNIT_STRIP", "translational_scale", "rotational_scale", "added_mass_matrix", "inertia_matrix"]
 
 #: One strip at r = 1 m, chord 1 m, width 1 m: its loads are the per-sample factors.
 UNIT_STRIP = SpanStrips(r_m=np.ones(1), chord_m=np.ones(1), width_m=np.ones(1), mass_kg=np.zeros(1))
@@ -76,7 +76,7 @@ def added_mass_matrix(sums: tuple[float, ...], x0_hat: float) -> np.ndarray:
         bm = BladeMotion(zero, zero, omega, omega_dot, UNIT_STRIP.r_m, UNIT_STRIP.chord_m, UNIT_STRIP.width_m, x0_hat)
         return added_mass_wrench(bm, 1.0, sums)
 
-    return quadratic_load_matrix(load)
+    return _read_only(quadratic_load_matrix(load))
 
 
 def inertia_matrix(mass: MassProperties) -> np.ndarray:
@@ -88,7 +88,13 @@ def inertia_matrix(mass: MassProperties) -> np.ndarray:
 @lru_cache(maxsize=16)
 def _inertia_matrix(key) -> np.ndarray:
     mass = MassProperties(key[0], np.array(key[1]), np.array(key[2]).reshape(3, 3))
-    return quadratic_load_matrix(lambda omega, omega_dot: inertia_wrench_wing(omega, omega_dot, np.zeros_like(omega), mass))
+    return _read_only(quadratic_load_matrix(lambda omega, omega_dot: inertia_wrench_wing(omega, omega_dot, np.zeros_like(omega), mass)))
+
+
+def _read_only(a: np.ndarray) -> np.ndarray:
+    """``a``, made read-only: the matrices above are cached and shared."""
+    a.flags.writeable = False
+    return a
 
 
 def exact_hydrodynamics(
