@@ -19,8 +19,15 @@ import sys
 import tempfile
 import traceback
 
-from robowing import __version__
-from robowing.kinematics.config import InputError
+# One OpenBLAS thread per process unless the user asked for more, set before numpy is first
+# imported (below): every command's matrices are small, and the sweep's and the study's
+# parallelism is their worker processes. Left to its default (a thread per core), OpenBLAS's
+# threads spin through scipy's import and the sweep's forked workers: ~0.2 s of the default
+# sweep's ~2 s on 2 cores, ~0.4 CPU-s (docs/rig_model.md, "Fourth pass").
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+
+from robowing import __version__  # noqa: E402
+from robowing.kinematics.config import InputError  # noqa: E402
 
 COMMANDS = ("run", "wing", "stability", "view", "sweep", "fit", "check", "recover", "flight", "study")
 
