@@ -13,9 +13,9 @@ merge into one file, the summary table read back through the log reader) and rep
 
     python benchmarks/bench_sweep.py [--workers 2] [--repeats 3] [--protocol cheng_deng_2010]
 
-Target (issue 13): at most 2.5 s on 2 cores (4.7 s before the merge copied the parts; 2.1 s
-on a quiet day, 2.5–2.8 s on a slower one, docs/rig_model.md "Third pass" and "Fourth pass"),
-the largest process at most 247 MB.
+Target (issue 13): at most 2.5 s on 2 cores (4.7 s before the merge copied the parts, ~1.9 s
+now; the VM's speed drifts by ~25 % within an hour: docs/rig_model.md "Fourth pass"), the
+largest process at most 247 MB.
 """
 
 from __future__ import annotations
