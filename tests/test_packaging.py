@@ -110,6 +110,22 @@ def test_python_dash_m_robowing_is_the_same_command_line():
     assert out.returncode == 0 and out.stdout.strip() == f"robowing {robowing.__version__}"
 
 
+@pytest.mark.parametrize("given,expected", [(None, 1), ("2", 2)])
+def test_the_command_line_runs_one_blas_thread_unless_the_user_chose(given, expected):
+    # Set before numpy's first import (analysis/cli/__init__.py); a user's own setting stands.
+    import os
+
+    env = {k: v for k, v in os.environ.items() if k != "OPENBLAS_NUM_THREADS"}
+    if given is not None:
+        env["OPENBLAS_NUM_THREADS"] = given
+    code = (
+        "import robowing.analysis.cli, numpy, threadpoolctl; "
+        "print(max(i['num_threads'] for i in threadpoolctl.threadpool_info() if i['internal_api'] == 'openblas'))"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60, env=env, cwd=ROOT)
+    assert out.returncode == 0, out.stderr
+    assert int(out.stdout) == expected
+
 def test_golden_takes_a_packaged_name_or_a_path(tmp_path, monkeypatch):
     packaged = data_dir() / "golden" / "ci_fits.json"
     assert resolve_golden("ci_fits") == resolve_golden("ci_fits.json") == packaged
