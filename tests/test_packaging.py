@@ -126,6 +126,7 @@ def test_the_command_line_runs_one_blas_thread_unless_the_user_chose(given, expe
     assert out.returncode == 0, out.stderr
     assert int(out.stdout) == expected
 
+
 def test_golden_takes_a_packaged_name_or_a_path(tmp_path, monkeypatch):
     packaged = data_dir() / "golden" / "ci_fits.json"
     assert resolve_golden("ci_fits") == resolve_golden("ci_fits.json") == packaged

@@ -65,7 +65,6 @@ def test_each_wing_played_on_the_right_apparatus_is_mirrored_back_onto_the_true_
         assert np.all(np.abs(m.wrench_measured_stroke[side] - share * true_side) <= 1e-9 * scale)
 
 
-
 @pytest.mark.parametrize("axis,omega", [("pitch", 6.0), ("none", 0.0)])
 def test_a_motion_that_is_its_own_mirror_image_gives_the_left_wing_the_right_wings_play(axis, omega):
     """play_wings gives the left wing the right's results when the mirrored motion is the motion
@@ -85,6 +84,7 @@ def test_a_motion_that_is_its_own_mirror_image_gives_the_left_wing_the_right_win
             np.testing.assert_array_equal(shared.wrench_stroke["right"][c], w, err_msg=c)
     m = measure_runs(runs, noise=True, cutoff_hz=NO_LOWPASS, seed=3)
     assert not np.array_equal(m.wrench_measured_stroke["right"], mirror_wrench(m.wrench_measured_stroke["left"]))
+
 
 def test_air_tare_removes_gravity_and_inertia_exactly(yaw_runs):
     runs = run_rig(yaw_runs.condition, components=("gravity", "inertia"))

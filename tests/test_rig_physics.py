@@ -155,8 +155,8 @@ def test_a_translation_out_of_the_tank_is_refused(wing):
 @pytest.mark.parametrize("axis,omega,vel", [("roll", 14.0, 0.0), ("yaw", 10.0, 0.0), ("x", 0.0, 0.05), ("y", 0.0, 0.05)])
 def test_the_envelope_check_decides_as_every_outline_point_placed_in_the_lab(axis, omega, vel, wing):
     # check_envelope skips a lab axis the wing cannot reach (origin ± the outline's farthest
-    # point); against every outline point placed at every sample by the row-major matrices,
-    # in tanks shrunk around the wing's own extent until it leaves along one axis or another.
+    # point); against every outline point placed at every sample by the row-major matrices, in
+    # tanks centred on the origin at 1.01 of the wing's reach, and at 0.99 along one axis.
     from robowing.rig.apparatus import _outline_wing
 
     traj = build_trajectory(MotionSpec.from_deg(0.3, axis, omega_deg_s=omega, velocity_m_s=vel, sample_rate_hz=50))
