@@ -84,6 +84,13 @@ def _outline_wing(wing: Wing, n: int = 24) -> np.ndarray:
     return out
 
 
+@lru_cache(maxsize=16)
+def _outline_reach(wing: Wing) -> float:
+    """[m] the outline's farthest point from the W origin (:func:`_outline_wing`), once per wing."""
+    outline = _outline_wing(wing)
+    return float(np.sqrt((outline * outline).sum(axis=1)).max())
+
+
 def check_envelope(traj: Trajectory, wing: Wing, apparatus: Apparatus, side: str = "right") -> None:
     """Raise :class:`InputError` if the plane tilts too far or the wing leaves the tank."""
     spec = traj.spec
@@ -102,7 +109,7 @@ def check_envelope(traj: Trajectory, wing: Wing, apparatus: Apparatus, side: str
     # origin's whole range stays `reach` inside both walls cannot be left (every axis of a run
     # that only turns the plane, but the height with this wing and tank): only the others are
     # placed point by point.
-    reach = float(np.sqrt((outline * outline).sum(axis=1)).max())
+    reach = _outline_reach(wing)
     axes = [i for i in range(3) if origin[:, i].min() - reach < 0.0 or origin[:, i].max() + reach > dims[i]]
     if not axes:
         return
