@@ -32,11 +32,10 @@ N_BASIS = 9
 _PAIRS = tuple(combinations(range(3), 2))  # (0, 1), (0, 2), (1, 2): the order of b[6:9]
 
 
-def quadratic_basis(omega_cols: np.ndarray, omega_dot_cols: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
+def quadratic_basis(omega_cols: np.ndarray, omega_dot_cols: np.ndarray) -> np.ndarray:
     """(9, T) basis ``b(t)`` (module docstring) of the angular velocity and acceleration, given
-    as (3, T) components [rad/s, rad/s²] in any one frame; ``out``: a (9, T) array to fill."""
-    if out is None:
-        out = np.empty((N_BASIS, omega_cols.shape[-1]))
+    as (3, T) components [rad/s, rad/s²] in any one frame."""
+    out = np.empty((N_BASIS, omega_cols.shape[-1]))
     np.copyto(out[:3], omega_dot_cols)
     for j in range(3):
         np.multiply(omega_cols[j], omega_cols[j], out=out[3 + j])
