@@ -17,7 +17,7 @@ and the left wing is its mirror image through the x–z plane (``M = diag(1, −
 from __future__ import annotations
 
 from collections.abc import Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -26,7 +26,10 @@ from robowing.kinematics.frames import cross, empty_columns, empty_matrices
 from robowing.kinematics.motion_spec import MotionSpec
 from robowing.kinematics.trig import sin_cos
 
-__all__ = ["Trajectory", "WingFrames", "LazyWings", "build_trajectory", "trajectory_at", "wing_frames", "wing_angles", "plane_rate_profile", "SIDES", "smoothstep_ramp"]
+__all__ = [
+    "Trajectory", "WingFrames", "LazyWings", "build_trajectory", "trajectory_at", "mirrored_trajectory", "wing_frames",
+    "wing_angles", "plane_rate_profile", "SIDES", "smoothstep_ramp",
+]  # fmt: skip
 
 SIDES = ("right", "left")
 
@@ -248,6 +251,14 @@ class LazyWings(Mapping):
             self._frames[side] = wing_frames(side, *(self._right if own else wing_angles(self._spec, side, self._t_s)))
         return self._frames[side]
 
+    def sharing_frames(self, spec: MotionSpec) -> "LazyWings":
+        """The wings of ``spec`` at the same times, sharing these frames (built or still to be):
+        for a spec whose wings flap exactly as this one's (its mirror image, without per-wing
+        controls)."""
+        other = LazyWings(spec, self._t_s, self._right)
+        other._frames = self._frames
+        return other
+
     def __iter__(self):
         return iter(SIDES)
 
@@ -331,4 +342,48 @@ def trajectory_at(spec: MotionSpec, t_s) -> Trajectory:
         accel_plane_stroke_m_s2=acc,
         wings=wings,
         measured=measured,
+    )
+
+
+def mirrored_trajectory(traj: Trajectory) -> Trajectory:
+    """The trajectory of ``traj.spec.mirrored()`` at the same times, from ``traj``'s arrays by the
+    mirror rules (``M = diag(1, −1, 1)``): ``R_SL → M R_SL M``, the origin, the plane's velocity
+    and acceleration ``→ M v`` (polar vectors), its angular velocity and acceleration ``→ −M Ω``
+    (pseudovectors). The wing angles are the same (the mirror swaps the per-wing controls, so
+    with equal ones nothing changes), and so are the wing frames, which are shared.
+
+    The same numbers as ``trajectory_at(traj.spec.mirrored(), traj.t_s)``, exactly (a zero may
+    differ in sign; ``tests/test_kinematics.py``): each of those entries is the same products
+    with a sign flipped. With per-wing controls that differ, or wings that are not :class:`LazyWings`, that
+    is what it returns. Saves the left wing's trajectory (a sixth of its play on the rig).
+    """
+    spec = traj.spec
+    mirrored = spec.mirrored()
+    if spec.control_left != spec.control_right or not isinstance(traj.wings, LazyWings):
+        return trajectory_at(mirrored, traj.t_s)
+
+    def polar(v):  # (T,3), its layout kept: M v negates y
+        out = v.copy(order="K")
+        np.negative(out[..., 1], out=out[..., 1])
+        return out
+
+    def pseudo(v):  # −M v negates x and z
+        out = v.copy(order="K")
+        for k in (0, 2):
+            np.negative(out[..., k], out=out[..., k])
+        return out
+
+    R = traj.R_stroke_to_lab.copy(order="K")
+    for i, j in ((0, 1), (1, 0), (1, 2), (2, 1)):  # (M R M)_ij = m_i m_j R_ij
+        np.negative(R[..., i, j], out=R[..., i, j])
+    return replace(
+        traj,
+        spec=mirrored,
+        R_stroke_to_lab=R,
+        origin_lab_m=polar(traj.origin_lab_m),
+        omega_plane_stroke_rad_s=pseudo(traj.omega_plane_stroke_rad_s),
+        omega_dot_plane_stroke_rad_s2=pseudo(traj.omega_dot_plane_stroke_rad_s2),
+        velocity_plane_stroke_m_s=polar(traj.velocity_plane_stroke_m_s),
+        accel_plane_stroke_m_s2=polar(traj.accel_plane_stroke_m_s2),
+        wings=traj.wings.sharing_frames(mirrored),
     )

@@ -23,7 +23,7 @@ import numpy as np
 from robowing.kinematics.config import InputError, data_dir, load_toml, require_keys, require_range
 from robowing.kinematics.frames import by_columns, mirror_wrench
 from robowing.kinematics.motion_spec import MotionSpec
-from robowing.kinematics.trajectory import Trajectory, build_trajectory
+from robowing.kinematics.trajectory import Trajectory, build_trajectory, mirrored_trajectory
 from robowing.rig.fluid import Fluid
 from robowing.rig.model import RigConfig, RigResult, simulate_fluids
 from robowing.rig.wing import Wing
@@ -150,14 +150,20 @@ def play_fluids(
     :func:`mirror_back` (or, for sensor data, after rotating into the stroke frame).
     ``reuse``: the other wing's play of the same condition; both are right wings on the one
     apparatus, so their hydrodynamics before the plane moves are the same and are not
-    computed twice (``rig.model.static_prefix_samples``).
+    computed twice (``rig.model.static_prefix_samples``), and the left wing's trajectory is the
+    right's mirrored (``kinematics.trajectory.mirrored_trajectory``), not built again.
     """
     if side not in ("right", "left"):
         raise InputError(f"side = {side!r}: must be right or left")
     played = spec.mirrored() if side == "left" else spec
     if reuse is not None and spec.control_left != spec.control_right:
         reuse = None  # per-wing control offsets: the two wings flap differently, nothing to share
-    traj = build_trajectory(played)
+    if side == "left" and reuse is not None and reuse.trajectory.spec == spec and not reuse.mirrored:
+        # The right wing's play of this motion: the mirrored trajectory is its arrays with signs
+        # flipped (the wing angles and frames shared), not a second build.
+        traj = mirrored_trajectory(reuse.trajectory)
+    else:
+        traj = build_trajectory(played)
     check_envelope(traj, wing, apparatus or _default_apparatus())
     results = simulate_fluids(traj, wing, fluids, config, sides=("right",), static_prefix=reuse)
     if side == "left":

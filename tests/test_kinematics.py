@@ -167,6 +167,50 @@ def test_wing_frames_are_built_per_side_on_first_use_and_match_the_direct_build(
         traj.wings["middle"]
 
 
+TRAJECTORY_FIELDS = (
+    "t_s", "phi_rad", "phi_dot_rad_s", "phi_ddot_rad_s2", "psi_rad", "psi_dot_rad_s", "psi_ddot_rad_s2", "R_stroke_to_lab",
+    "origin_lab_m", "omega_plane_stroke_rad_s", "omega_dot_plane_stroke_rad_s2", "velocity_plane_stroke_m_s",
+    "accel_plane_stroke_m_s2", "measured",
+)  # fmt: skip
+
+
+@pytest.mark.parametrize(
+    "omega, velocity, controls",
+    [
+        ((0.14, 0.0, 0.0), (0.0, 0.0, 0.0), "none"),  # roll
+        ((0.0, 0.14, 0.0), (0.0, 0.0, 0.0), "none"),  # pitch: its own mirror image
+        ((0.0, 0.0, -0.2), (0.0, 0.0, 0.0), "none"),  # yaw
+        ((0.1, -0.07, 0.12), (0.0, 0.0, 0.0), "same"),  # non-principal, equal controls on both wings
+        ((0.0, 0.0, 0.0), (0.0, 0.03, 0.01), "none"),  # translation
+        ((0.08, 0.0, 0.05), (0.02, 0.03, 0.0), "none"),  # translation along turning axes (integrated origin)
+        ((0.1, 0.0, 0.0), (0.0, 0.0, 0.0), "differ"),  # per-wing controls: built afresh
+    ],
+)
+def test_mirrored_trajectory_is_the_trajectory_of_the_mirrored_spec(omega, velocity, controls):
+    from robowing.kinematics.trajectory import mirrored_trajectory
+    from robowing.kinematics.wing_control import WingControl
+
+    offset = WingControl(stroke_amplitude_rad=0.1, alpha_mid_rad=-0.05)
+    right = offset if controls != "none" else WingControl()
+    left = offset if controls == "same" else WingControl()
+    spec = MotionSpec(freq_hz=0.3, omega_stroke_rad_s=omega, velocity_stroke_m_s=velocity, sample_rate_hz=200, control_right=right, control_left=left)
+    traj = build_trajectory(spec)
+    traj.wings["right"]  # built before: the mirror shares it
+    before = {f: getattr(traj, f).copy() for f in TRAJECTORY_FIELDS}
+    got = mirrored_trajectory(traj)
+    want = trajectory_at(spec.mirrored(), traj.t_s)  # built from the mirrored spec, independently
+    assert got.spec == spec.mirrored()
+    for f in TRAJECTORY_FIELDS:
+        np.testing.assert_array_equal(getattr(got, f), getattr(want, f), err_msg=f)
+        np.testing.assert_array_equal(getattr(traj, f), before[f], err_msg=f"{f} of the original changed")
+    for side in ("right", "left"):
+        for f in ("R_wing_to_stroke", "omega_wing_stroke_rad_s", "omega_dot_wing_stroke_rad_s2"):
+            np.testing.assert_array_equal(getattr(got.wings[side], f), getattr(want.wings[side], f), err_msg=f"{side} {f}")
+    # The mirror rules themselves, on the plane's pose: R → M R M.
+    np.testing.assert_array_equal(got.R_stroke_to_lab, MIRROR_Y @ traj.R_stroke_to_lab @ MIRROR_Y)
+    assert (got.wings["right"] is traj.wings["right"]) == (controls != "differ")
+
+
 def test_mirror_wrench_is_the_sign_per_component_bit_for_bit():
     w = np.random.default_rng(3).normal(size=(7, 6))
     # (M f, det(M) M τ) with the mirror matrix itself.
