@@ -39,8 +39,8 @@ paper's smallest signals (docs/sensor.md quotes its output).
 from __future__ import annotations
 
 import math
+import os
 from dataclasses import dataclass, field, replace
-from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -79,13 +79,12 @@ def _loaded(loader, arg, path_of):
 
     A sweep's worker plays dozens of runs of the same wing, fluids, rig configuration and
     sensor; parsing their TOML for each run costs more than some of the runs' steps. The key
-    holds the file's resolved path (``path_of(arg)``, the loader's own lookup), size,
-    modification time and inode, so an edited or replaced file is read again. An argument
-    that does not resolve goes to the loader, which names the error."""
+    holds the identity of the file the loader's own lookup finds (``path_of(arg)``: its device
+    and inode), its size and modification time, so an edited or replaced file is read again.
+    An argument that does not resolve goes to the loader, which names the error."""
     try:
-        path = Path(path_of(arg)).resolve()
-        st = path.stat()
-        key = (loader, arg, str(path), st.st_size, st.st_mtime_ns, st.st_ino)
+        st = os.stat(path_of(arg))
+        key = (loader, arg, st.st_dev, st.st_ino, st.st_size, st.st_mtime_ns)
         hash(key)
     except (InputError, OSError, TypeError):
         return loader(arg)

@@ -12,6 +12,7 @@ one may import; it knows nothing about wings or fluids.
 
 from __future__ import annotations
 
+import functools
 import importlib.resources
 import math
 import os
@@ -46,6 +47,13 @@ def data_dir() -> Path:
     env = os.environ.get("ROBOWING_DATA")
     if env:
         return Path(env)
+    return _package_data_dir()
+
+
+@functools.lru_cache(maxsize=1)
+def _package_data_dir() -> Path:
+    """Where ``robowing.data`` is installed: the same for the whole process, and looking it up
+    costs more than reading a cached parameter file (every run resolves its wing and fluids)."""
     return Path(str(importlib.resources.files("robowing.data")))
 
 
