@@ -39,6 +39,7 @@ os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 os.environ.setdefault("OMP_NUM_THREADS", "1")
 
 import argparse  # noqa: E402
+import functools  # noqa: E402
 import json  # noqa: E402
 import statistics  # noqa: E402
 import time  # noqa: E402
@@ -71,15 +72,19 @@ def conditions() -> list[RunCondition]:
     return sorted(out, key=lambda c: -c.motion().duration_s)
 
 
+@functools.cache
+def _strips_config() -> RigConfig:
+    """The rig configuration with the strip model forced, read once per process."""
+    return replace(load_rig_config(), span_integration="strips")
+
+
 def run_condition(task: tuple[RunCondition, str]) -> tuple[int, float]:
     """(time samples × wings, CPU seconds) of one condition, played as
     ``experiments.procedure.run_rig`` does."""
     cond, mode = task
     cpu0 = time.process_time()
-    cfg = load_rig_config()
-    if mode == "strips":
-        cfg = replace(cfg, span_integration="strips")
-    runs = run_rig(cond, config=cfg)
+    # None: the rig configuration run_rig reads for every run (once per process, as in a sweep).
+    runs = run_rig(cond, config=_strips_config() if mode == "strips" else None)
     if mode == "sensor":
         measure_runs(runs, seed=0)
     return 2 * runs.t_s.size, time.process_time() - cpu0
