@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field, replace
+from functools import lru_cache
 
 import numpy as np
 
@@ -188,16 +189,9 @@ class MotionSpec:
     def mirrored(self) -> "MotionSpec":
         """The same run seen in the mirror through the x–z plane (left ↔ right wing): the plane's
         angular velocity is a pseudovector (−M Ω), its velocity a polar vector (M V), and the
-        wings' control offsets change places."""
-        wx, wy, wz = self.omega_stroke_rad_s
-        vx, vy, vz = self.velocity_stroke_m_s
-        return replace(
-            self,
-            omega_stroke_rad_s=(-wx, wy, -wz),
-            velocity_stroke_m_s=(vx, -vy, vz),
-            control_right=self.control_left,
-            control_left=self.control_right,
-        )
+        wings' control offsets change places. Built once per spec (a play asks for it several
+        times, and validating a spec costs ~25 µs)."""
+        return _mirror_of(self)
 
     @classmethod
     def from_deg(
@@ -220,3 +214,17 @@ class MotionSpec:
         elif axis in ("x", "y", "z"):
             vel = axis_vector(axis) * require_range("velocity_m_s", velocity_m_s, -10.0, 10.0, unit="m/s")
         return cls(freq_hz=freq_hz, omega_stroke_rad_s=tuple(omega), velocity_stroke_m_s=tuple(vel), **kwargs)
+
+
+@lru_cache(maxsize=256)
+def _mirror_of(spec: MotionSpec) -> MotionSpec:
+    """:meth:`MotionSpec.mirrored` (specs are frozen and hashable)."""
+    wx, wy, wz = spec.omega_stroke_rad_s
+    vx, vy, vz = spec.velocity_stroke_m_s
+    return replace(
+        spec,
+        omega_stroke_rad_s=(-wx, wy, -wz),
+        velocity_stroke_m_s=(vx, -vy, vz),
+        control_right=spec.control_left,
+        control_left=spec.control_right,
+    )
