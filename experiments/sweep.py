@@ -55,6 +55,7 @@ from robowing.experiments.procedure import measure, record_channel_names
 from robowing.experiments.progress import ProgressLine, clock
 from robowing.experiments.protocol import Protocol
 from robowing.experiments.record import RunRecord
+from robowing.experiments.termination import Terminated, termination_pending
 from robowing.kinematics.config import InputError
 from robowing.rig.allocator import tune_allocator
 
@@ -548,6 +549,11 @@ def _run_tasks(executor, run_fn, todo, metadata, digest, parts, result, bar, pro
 
     top_up()
     while running:
+        if failure is None and termination_pending():
+            # A SIGTERM whose exception was lost where it landed (a __del__): as if it got through.
+            failure = Terminated()
+            for f in running:
+                f.cancel()
         try:
             done, _ = cf.wait(running, return_when=cf.FIRST_COMPLETED)
         except KeyboardInterrupt as exc:

@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+import os
+import signal
+
 import pytest
 
 from robowing.experiments.condition import RunCondition
@@ -68,3 +71,15 @@ noise = {"true" if noise else "false"}
 fluid = "air"
 
 {sweeps}"""
+
+
+class LosesSigterm:
+    """Signals this process with SIGTERM from its ``__del__``, whose Python code then goes on:
+    the handler runs there, inside the ``__del__``, where its exception cannot propagate (Python
+    prints "Exception ignored in …" and continues) — as when the garbage collector releases a
+    Dask future the moment SIGTERM arrives."""
+
+    def __del__(self):
+        os.kill(os.getpid(), signal.SIGTERM)
+        for _ in range(1000):  # the interpreter checks for signals at this loop's jumps
+            pass

@@ -17,6 +17,7 @@ import numpy as np
 import pyarrow.parquet as pq
 import pytest
 
+from conftest import LosesSigterm
 from robowing.analysis.cli import main
 from robowing.experiments.output_lock import output_lock
 from robowing.experiments.study.runner import TASK_PREFIX, local_cluster, parts_dir, run_study
@@ -184,6 +185,26 @@ def test_sigterm_keeps_the_parts_and_resume_gives_the_same_table(tmp_path, smoke
     result = run_study(SMOKE, out, client=cluster_client, scheduler_label="local", resume=True, progress=False)
     assert result.reused >= 1 and result.reused + result.computed == SMOKE.n_cells
     _same_cells(_table(out), smoke_table, ignore=())
+
+
+def test_a_study_stops_on_a_sigterm_lost_where_it_landed(tmp_path, cluster_client, monkeypatch):
+    """SIGTERM while a Dask future is being released (its __del__) is lost to Python; the study
+    still stops at its next part instead of running to the end (it did, 3 times in 25)."""
+    import robowing.experiments.study.runner as runner
+    from robowing.experiments.termination import Terminated
+
+    write = runner._write_part
+
+    def write_then_lose_sigterm(*args):
+        write(*args)
+        LosesSigterm()
+
+    monkeypatch.setattr(runner, "_write_part", write_then_lose_sigterm)
+    out = tmp_path / "lost.parquet"
+    with pytest.raises(Terminated):
+        run_study(SMOKE, out, client=cluster_client, progress=False)
+    kept = list(parts_dir(out).glob("*.parquet"))
+    assert len(kept) == 1 and not out.exists()
 
 
 def test_a_worker_running_another_robowing_is_refused_in_one_line(tmp_path, cluster_client):

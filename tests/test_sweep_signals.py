@@ -22,7 +22,7 @@ from robowing.experiments.output_lock import output_lock
 from robowing.experiments.protocol import load_protocol
 from robowing.experiments.sweep import SerialExecutor, parts_dir, run_sweep
 from robowing.kinematics.config import InputError
-from conftest import protocol_toml
+from conftest import LosesSigterm, protocol_toml
 
 psutil = pytest.importorskip("psutil")
 
@@ -143,3 +143,38 @@ def test_resume_with_force_is_refused(protocol_file, tmp_path, capsys):
     assert err.count("\n") == 1 and "--resume" in err and "--force" in err
     with pytest.raises(InputError, match="choose one"):
         run_sweep(load_protocol(protocol_file), tmp_path / "y.mcap", resume=True, force=True)
+
+
+
+def test_a_sigterm_lost_inside_a_del_is_still_seen_and_not_printed(capfd):
+    from robowing.experiments.termination import Terminated, raise_if_terminated, sigterm_as_interrupt, termination_pending
+
+    with sigterm_as_interrupt():
+        assert not termination_pending()
+        LosesSigterm()  # freed at once: the Terminated raised in its __del__ is lost
+        assert termination_pending()
+        with pytest.raises(Terminated):
+            raise_if_terminated()
+    assert not termination_pending()  # the block's own, cleared when it is left
+    assert "Exception ignored" not in capfd.readouterr().err
+
+
+def test_a_sweep_stops_on_a_sigterm_lost_where_it_landed(protocol_file, tmp_path, monkeypatch):
+    import robowing.experiments.sweep as sweep
+    from robowing.experiments.termination import Terminated, sigterm_as_interrupt
+
+    write = sweep._write_atomic
+    written = []
+
+    def write_then_lose_sigterm(path, data):
+        write(path, data)
+        written.append(path)
+        if len(written) == 2:  # the manifest, then the first part
+            LosesSigterm()
+
+    monkeypatch.setattr(sweep, "_write_atomic", write_then_lose_sigterm)
+    out = tmp_path / "lost.mcap"
+    with sigterm_as_interrupt(), pytest.raises(Terminated):
+        run_sweep(load_protocol(protocol_file), out, executor=SerialExecutor(), progress=False, in_flight=1)
+    kept = list(parts_dir(out).glob("[0-9]*.mcap"))
+    assert 1 <= len(kept) < N_RUNS and not out.exists()  # stopped, not run to the end

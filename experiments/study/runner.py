@@ -44,7 +44,7 @@ from robowing.experiments.output_lock import output_lock
 from robowing.experiments.progress import ProgressLine, clock
 from robowing.experiments.study.cell import VersionMismatch, code_version, run_batch, table_schema
 from robowing.experiments.study.spec import StudySpec
-from robowing.experiments.termination import sigterm_as_interrupt
+from robowing.experiments.termination import raise_if_terminated, sigterm_as_interrupt
 from robowing.kinematics.config import InputError
 
 __all__ = ["run_study", "local_cluster", "StudyResult", "StudyFailed", "parts_dir", "stored_ranges", "validate_engine", "TASK_PREFIX"]
@@ -464,6 +464,7 @@ def _run_batches(client, spec, parts, batches, version, result, bar, task_second
             bar.advance(n)
             if on_part is not None:
                 on_part(start, stop)
+            raise_if_terminated()  # a SIGTERM whose exception was lost where it landed
             now = time.perf_counter()
             if now - last_poll > 2.0:  # workers come and go; the window follows them
                 workers, last_poll = max(_n_workers(client), 1), now
