@@ -28,7 +28,7 @@ from robowing.kinematics.trig import sin_cos
 
 __all__ = [
     "Trajectory", "WingFrames", "LazyWings", "build_trajectory", "trajectory_at", "mirrored_trajectory", "wing_frames",
-    "wing_angles", "plane_rate_profile", "SIDES", "smoothstep_ramp",
+    "wing_angles", "plane_rate_profile", "SIDES", "smoothstep_ramp", "quarter_stroke_grid", "quarter_stroke_offset",
 ]  # fmt: skip
 
 SIDES = ("right", "left")
@@ -81,6 +81,12 @@ class Trajectory:
     wings : mapping side -> WingFrames (both sides; each built when first used, since the
         right-wing apparatus plays one wing at a time).
     measured : (T,) bool, the measured strokes.
+    quarter_strokes : the same motion on the quarter-stroke grid around the samples
+        (``quarter_stroke_grid``: the stroke's reversals and mid-half-strokes), computed with
+        them — the wake reads its past there (``rig.wake``); None when it was not computed (a
+        translation along a turning axis, or ``trajectory_at(…, quarter_strokes=False)``).
+    quarter_stroke_first : on a ``quarter_strokes`` trajectory, the grid index k of its first
+        point (its times are ``(k − c)/(4n)``); None elsewhere.
     """
 
     spec: MotionSpec
@@ -99,6 +105,8 @@ class Trajectory:
     accel_plane_stroke_m_s2: np.ndarray
     wings: Mapping
     measured: np.ndarray
+    quarter_strokes: "Trajectory | None" = None
+    quarter_stroke_first: int | None = None
 
     @property
     def R_wing_to_stroke(self) -> dict:
@@ -286,23 +294,53 @@ def build_trajectory(spec: MotionSpec) -> Trajectory:
     return trajectory_at(spec, np.arange(spec.n_samples) / spec.sample_rate_hz)
 
 
-def trajectory_at(spec: MotionSpec, t_s) -> Trajectory:
-    """The motion of ``spec`` at arbitrary times ``t_s`` (T,) [s] (no envelope check)."""
+def quarter_stroke_grid(spec: MotionSpec, t_s) -> tuple[int, np.ndarray]:
+    """The quarter-stroke grid around times ``t_s`` [s]: ``(k0, t_k)`` with ``t_k = (k − c)/(4n)``
+    [s] for ``k = k0, k0 + 1, …`` (an int and a (K,) array), ``c = 2·phase/π`` of the stroke, so
+    that the grid holds its reversals (odd k) and the middles of its half-strokes (even k); from three quarter
+    strokes before the earliest time to just after the latest (every previous mid-half-stroke the
+    wake reads, ``rig.wake``). Empty for no times."""
     t = np.asarray(t_s, dtype=float)
+    if t.size == 0:
+        return 0, np.empty(0)
+    n, c = spec.freq_hz, quarter_stroke_offset(spec)
+    k0 = int(np.floor(4.0 * n * t.min() + c)) - 3
+    k1 = int(np.ceil(4.0 * n * t.max() + c))
+    return k0, (np.arange(k0, k1 + 1) - c) / (4.0 * n)
+
+
+def quarter_stroke_offset(spec: MotionSpec) -> float:
+    """``c = 2·phase/π`` of the stroke: its reversals (phase + 2π n t = π/2 + jπ) and mid-half-
+    strokes are at ``4 n t = k − c`` for whole k (c = 1 exactly for the cos stroke)."""
+    return 2.0 * spec.stroke.phase_rad / np.pi
+
+
+def trajectory_at(spec: MotionSpec, t_s, quarter_strokes: bool = True) -> Trajectory:
+    """The motion of ``spec`` at arbitrary times ``t_s`` (T,) [s] (no envelope check).
+
+    ``quarter_strokes``: also the motion on :func:`quarter_stroke_grid` around the times,
+    computed in the same pass (``Trajectory.quarter_strokes``; a few points, whose own
+    trajectory would cost more than all of a short run's samples)."""
+    t = np.asarray(t_s, dtype=float)
+    T = t.size
     n = spec.freq_hz
-    t_hat = n * t
+    Omega = np.asarray(spec.omega_stroke_rad_s)
+    V = np.asarray(spec.velocity_stroke_m_s)
+    integrated = bool(np.any(Omega) and np.any(V) and T > 1)
+    # A translation along a turning axis integrates its origin over the samples: no grid then.
+    k0, grid = quarter_stroke_grid(spec, t) if quarter_strokes and not integrated else (0, np.empty(0))
+    # The profile at the measured strokes' middle comes with the samples' and the grid's (one
+    # call, not three: its fixed cost is most of a short trajectory's).
+    t_all = np.concatenate([t, grid, [spec.measured_mid_s]])
+    t_hat = n * t_all[:-1]
     phi, phi_d, phi_dd = spec.stroke.evaluate(t_hat)
     psi, psi_d, psi_dd = spec.rotation.evaluate(t_hat)
     phi_d, phi_dd = phi_d * n, phi_dd * n * n
     psi_d, psi_dd = psi_d * n, psi_dd * n * n
 
-    # The profile at the measured strokes' middle comes with the samples' (one call, not two:
-    # its fixed cost is most of a short trajectory's, the wake's past states).
-    s, ds, S = plane_rate_profile(spec, np.append(t, spec.measured_mid_s))
+    s, ds, S = plane_rate_profile(spec, t_all)
     S_mid = S[-1]
     s, ds, S = s[:-1], ds[:-1], S[:-1]
-    Omega = np.asarray(spec.omega_stroke_rad_s)
-    V = np.asarray(spec.velocity_stroke_m_s)
 
     # Rotation about a fixed axis: the rate vector is the same in S and in the lab.
     R_SL = _fixed_axis_rotation(Omega, S - S_mid)
@@ -312,7 +350,7 @@ def trajectory_at(spec: MotionSpec, t_s) -> Trajectory:
     acc = _profile_times(ds, V)
     if np.any(V):
         acc = acc + cross(omega_plane, vel)
-    if np.any(Omega) and np.any(V) and t.size > 1:
+    if integrated:
         # Translation along a rotating axis: integrate the lab velocity numerically.
         vel_lab = np.einsum("tij,tj->ti", R_SL, vel)
         dt = np.diff(t)[:, None]
@@ -322,27 +360,21 @@ def trajectory_at(spec: MotionSpec, t_s) -> Trajectory:
         origin = _profile_times(S - S_mid, V)
 
     if spec.has_wing_controls:  # per-wing control offsets: each wing plays its own angles
-        phi, psi, phi_d, psi_d, phi_dd, psi_dd = wing_angles(spec, "right", t)
-    wings = LazyWings(spec, t, (phi, psi, phi_d, psi_d, phi_dd, psi_dd))
-    measured = (t >= spec.measured_start_s - 1e-12) & (t <= spec.measured_end_s + 1e-12)
-    return Trajectory(
-        spec=spec,
-        t_s=t,
-        phi_rad=phi,
-        phi_dot_rad_s=phi_d,
-        phi_ddot_rad_s2=phi_dd,
-        psi_rad=psi,
-        psi_dot_rad_s=psi_d,
-        psi_ddot_rad_s2=psi_dd,
-        R_stroke_to_lab=R_SL,
-        origin_lab_m=origin,
-        omega_plane_stroke_rad_s=omega_plane,
-        omega_dot_plane_stroke_rad_s2=omega_dot_plane,
-        velocity_plane_stroke_m_s=vel,
-        accel_plane_stroke_m_s2=acc,
-        wings=wings,
-        measured=measured,
-    )
+        phi, psi, phi_d, psi_d, phi_dd, psi_dd = wing_angles(spec, "right", t_all[:-1])
+    angles = (phi, psi, phi_d, psi_d, phi_dd, psi_dd)
+    arrays = (R_SL, origin, omega_plane, omega_dot_plane, vel, acc)
+
+    def part(sl: slice, times: np.ndarray, qs, first) -> Trajectory:
+        own = tuple(a[sl] for a in angles)
+        ph, ps, ph_d, ps_d, ph_dd, ps_dd = own
+        return Trajectory(
+            spec, times, ph, ph_d, ph_dd, ps, ps_d, ps_dd, *(a[sl] for a in arrays), wings=LazyWings(spec, times, own),
+            measured=(times >= spec.measured_start_s - 1e-12) & (times <= spec.measured_end_s + 1e-12),
+            quarter_strokes=qs, quarter_stroke_first=first,
+        )  # fmt: skip
+
+    qs = part(slice(T, None), grid, None, k0) if grid.size else None
+    return part(slice(0, T), t, qs, None)
 
 
 def mirrored_trajectory(traj: Trajectory) -> Trajectory:
@@ -354,8 +386,9 @@ def mirrored_trajectory(traj: Trajectory) -> Trajectory:
 
     The same numbers as ``trajectory_at(traj.spec.mirrored(), traj.t_s)``, exactly (a zero may
     differ in sign; ``tests/test_kinematics.py``): each of those entries is the same products
-    with a sign flipped. With per-wing controls that differ, or wings that are not :class:`LazyWings`, that
-    is what it returns. Saves the left wing's trajectory (a sixth of its play on the rig).
+    with a sign flipped; its ``quarter_strokes`` likewise. With per-wing controls that differ, or
+    wings that are not :class:`LazyWings`, that is what it returns. Saves the left wing's
+    trajectory (a sixth of its play on the rig).
     """
     spec = traj.spec
     mirrored = spec.mirrored()
@@ -386,4 +419,5 @@ def mirrored_trajectory(traj: Trajectory) -> Trajectory:
         velocity_plane_stroke_m_s=polar(traj.velocity_plane_stroke_m_s),
         accel_plane_stroke_m_s2=polar(traj.accel_plane_stroke_m_s2),
         wings=traj.wings.sharing_frames(mirrored),
+        quarter_strokes=None if traj.quarter_strokes is None else mirrored_trajectory(traj.quarter_strokes),
     )

@@ -81,7 +81,7 @@ def reference_wrench(traj: Trajectory, wing: Wing, fluid: Fluid, side: str, conf
         t = traj.t_s[k]
         t_rev = float(traj.spec.stroke.last_reversal(n * t)) / n
         t_p = t_rev - 0.25 / n
-        past = trajectory_at(traj.spec, np.array([max(t_p, 0.0)])) if t_p >= -1e-9 else None
+        past = trajectory_at(traj.spec, np.array([max(t_p, 0.0)]), quarter_strokes=False) if t_p >= -1e-9 else None
         decay = cfg.wake_flow_fraction * math.exp(-(t - t_rev) * n / cfg.wake_decay_strokes)
 
         for i in range(strips.r_m.size):

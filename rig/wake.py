@@ -31,7 +31,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from robowing.kinematics.trajectory import Trajectory, trajectory_at
+from robowing.kinematics.trajectory import Trajectory, quarter_stroke_offset, trajectory_at
 from robowing.kinematics.frames import by_columns, cross
 from robowing.rig.blade import BladeMotion
 from robowing.rig.coefficients import CoefficientSet
@@ -58,18 +58,28 @@ def wake_flow_wing(
     active = t_prev_mid >= -1e-9
     if not np.any(active):
         return np.zeros((t.size, 3)), np.zeros((t.size, 3))
-    # Past velocities at each distinct previous mid-half-stroke (a few per run).
-    # They sit on the quarter-stroke grid: index them by their grid step from the earliest
-    # (no sort; np.unique's cost a sample was the wake's largest), a few unused steps included.
-    keys = np.round(t_prev_mid * n * 4.0).astype(np.int64)
+    # Past velocities at each distinct previous mid-half-stroke (a few per run). They sit on
+    # the quarter-stroke grid (kinematics.trajectory.quarter_stroke_grid), 4 n t = k − c: index
+    # them by their grid step from the earliest (no sort; np.unique's cost a sample was the
+    # wake's largest), a few unused steps included.
+    c = quarter_stroke_offset(spec)
+    keys = np.round(t_prev_mid * n * 4.0 + c).astype(np.int64)
     first = int(keys.min())
     inverse = keys - first
-    uniq = np.arange(first, int(keys.max()) + 1)
-    past = trajectory_at(spec, np.maximum(uniq / (4.0 * n), 0.0))
-    omega_past, _ = past.wing_rates(side)
-    b_past = cross(omega_past, past.wings[side].R_wing_to_stroke[..., 1])
-    to_lab = lambda v: np.einsum("kij,kj->ik", past.R_stroke_to_lab, v)  # noqa: E731  (3, K)
-    a_past = to_lab(past.velocity_plane_stroke_m_s)
+    last = int(keys.max())
+    grid = traj.quarter_strokes
+    if grid is not None and grid.quarter_stroke_first <= first and last < grid.quarter_stroke_first + grid.t_s.size:
+        # Computed with the run's samples: the points first..last of it.
+        past_sl = slice(first - grid.quarter_stroke_first, last + 1 - grid.quarter_stroke_first)
+    else:
+        # (Before the start the grid's times are clamped to it: those samples have no wake.)
+        grid = trajectory_at(spec, np.maximum((np.arange(first, last + 1) - c) / (4.0 * n), 0.0), quarter_strokes=False)
+        past_sl = slice(None)
+    omega_past, _ = grid.wing_rates(side, past_sl)
+    b_past = cross(omega_past, grid.wings[side].R_wing_to_stroke[past_sl, :, 1])
+    R_SL_past = grid.R_stroke_to_lab[past_sl]
+    to_lab = lambda v: np.einsum("kij,kj->ik", R_SL_past, v)  # noqa: E731  (3, K)
+    a_past = to_lab(grid.velocity_plane_stroke_m_s[past_sl])
     # Carried into today's wing frame, v_W = R_WSᵀ R_SLᵀ v_lab, component by component along
     # T (kinematics.frames.by_columns): two contiguous einsums and a broadcast decay.
     R_SL = by_columns(traj.R_stroke_to_lab[sl])

@@ -206,9 +206,41 @@ def test_mirrored_trajectory_is_the_trajectory_of_the_mirrored_spec(omega, veloc
     for side in ("right", "left"):
         for f in ("R_wing_to_stroke", "omega_wing_stroke_rad_s", "omega_dot_wing_stroke_rad_s2"):
             np.testing.assert_array_equal(getattr(got.wings[side], f), getattr(want.wings[side], f), err_msg=f"{side} {f}")
+    assert (got.quarter_strokes is None) == (want.quarter_strokes is None) == (np.any(omega) and np.any(velocity))
+    if want.quarter_strokes is not None:
+        assert got.quarter_strokes.quarter_stroke_first == want.quarter_strokes.quarter_stroke_first
+        for f in TRAJECTORY_FIELDS:
+            np.testing.assert_array_equal(getattr(got.quarter_strokes, f), getattr(want.quarter_strokes, f), err_msg=f"quarter strokes {f}")
     # The mirror rules themselves, on the plane's pose: R → M R M.
     np.testing.assert_array_equal(got.R_stroke_to_lab, MIRROR_Y @ traj.R_stroke_to_lab @ MIRROR_Y)
     assert (got.wings["right"] is traj.wings["right"]) == (controls != "differ")
+
+
+@pytest.mark.parametrize("stroke_phase_rad", [math.pi / 2, 1.2, -0.4])
+def test_quarter_stroke_grid_holds_the_reversals_and_mid_half_strokes(stroke_phase_rad):
+    """The grid computed with a run's samples: the motion at its points as computed on its own,
+    around the whole run, and at the stroke's reversals (φ̇ = 0) and mid-half-strokes (φ = 0)
+    alternately, whatever the stroke's phase."""
+    from dataclasses import replace
+
+    base = MotionSpec(freq_hz=0.3, omega_stroke_rad_s=(0.1, 0.0, 0.05), sample_rate_hz=100)
+    spec = replace(base, stroke=replace(base.stroke, phase_rad=stroke_phase_rad))
+    traj = build_trajectory(spec)
+    grid = traj.quarter_strokes
+    alone = trajectory_at(spec, grid.t_s, quarter_strokes=False)
+    assert alone.quarter_strokes is None and grid.quarter_strokes is None
+    for f in TRAJECTORY_FIELDS:  # the same elementwise operations on a longer array
+        np.testing.assert_allclose(getattr(grid, f), getattr(alone, f), rtol=1e-14, atol=1e-14, err_msg=f)
+    np.testing.assert_allclose(grid.wings["left"].R_wing_to_stroke, alone.wings["left"].R_wing_to_stroke, rtol=1e-14, atol=1e-14)
+    n = spec.freq_hz
+    assert grid.t_s[0] <= traj.t_s[0] - 0.75 / n and grid.t_s[-1] >= traj.t_s[-1]
+    np.testing.assert_allclose(np.diff(grid.t_s), 0.25 / n, rtol=1e-12)
+    k = grid.quarter_stroke_first + np.arange(grid.t_s.size)
+    # Reversals at phase + 2π n t = π/2 + jπ, i.e. 4 n t = 2j + 1 − c: odd k.
+    reversal = k % 2 == 1
+    peak = spec.stroke.amplitude_rad * 2 * math.pi * n
+    np.testing.assert_allclose(grid.phi_dot_rad_s[reversal], 0.0, atol=1e-9 * peak)
+    np.testing.assert_allclose(grid.phi_rad[~reversal], 0.0, atol=1e-9)
 
 
 def test_mirror_wrench_is_the_sign_per_component_bit_for_bit():
