@@ -297,9 +297,9 @@ def build_trajectory(spec: MotionSpec) -> Trajectory:
 def quarter_stroke_grid(spec: MotionSpec, t_s) -> tuple[int, np.ndarray]:
     """The quarter-stroke grid around times ``t_s`` [s]: ``(k0, t_k)`` with ``t_k = (k − c)/(4n)``
     [s] for ``k = k0, k0 + 1, …`` (an int and a (K,) array), ``c = 2·phase/π`` of the stroke, so
-    that the grid holds its reversals (odd k) and the middles of its half-strokes (even k); from three quarter
-    strokes before the earliest time to just after the latest (every previous mid-half-stroke the
-    wake reads, ``rig.wake``). Empty for no times."""
+    that the grid holds its reversals (odd k) and the middles of its half-strokes (even k);
+    from three quarter strokes before the earliest time to just after the latest (every
+    previous mid-half-stroke the wake reads, ``rig.wake``). Empty for no times."""
     t = np.asarray(t_s, dtype=float)
     if t.size == 0:
         return 0, np.empty(0)
