@@ -55,7 +55,7 @@ from robowing.experiments.procedure import measure, record_channel_names
 from robowing.experiments.progress import ProgressLine, clock
 from robowing.experiments.protocol import Protocol
 from robowing.experiments.record import RunRecord
-from robowing.experiments.termination import Terminated, termination_pending
+from robowing.experiments.termination import interrupt_pending
 from robowing.kinematics.config import InputError
 from robowing.rig.allocator import tune_allocator
 
@@ -549,9 +549,10 @@ def _run_tasks(executor, run_fn, todo, metadata, digest, parts, result, bar, pro
 
     top_up()
     while running:
-        if failure is None and termination_pending():
-            # A SIGTERM whose exception was lost where it landed (a __del__): as if it got through.
-            failure = Terminated()
+        if failure is None and interrupt_pending() is not None:
+            # A SIGTERM or Ctrl-C whose exception was lost where it landed (a __del__): as if it
+            # got through.
+            failure = interrupt_pending()
             for f in running:
                 f.cancel()
         try:

@@ -8,9 +8,10 @@ An exception raised by a signal handler lands wherever the main thread happens t
 ``__del__`` (a Dask future released by the garbage collector, say) Python cannot propagate it:
 it prints "Exception ignored in …" with a traceback and goes on, and the signal is lost — a
 terminated study then ran to its end (seen 3 times in 25 when SIGTERM came a moment after the
-first part). So the handler also records the signal: :func:`termination_pending` tells the
-loops, which check it at their safe points (after each part) and stop as for the exception;
-and inside the block such a report is not printed (the one "kept" line stays the only one).
+first part), and Ctrl-C could print a traceback and change nothing. So inside the block both
+handlers also record the signal: :func:`interrupt_pending` tells the loops, which check it at
+their safe points (after each part) and stop as for the exception; and such a report is not
+printed (the one "kept" line stays the only one).
 """
 
 from __future__ import annotations
@@ -21,7 +22,7 @@ import sys
 import threading
 from typing import Iterator
 
-__all__ = ["Terminated", "sigterm_as_interrupt", "termination_pending", "raise_if_terminated"]
+__all__ = ["Terminated", "sigterm_as_interrupt", "interrupt_pending", "raise_if_interrupted", "silence_late_reports"]
 
 
 class Terminated(KeyboardInterrupt):
@@ -30,30 +31,37 @@ class Terminated(KeyboardInterrupt):
     exit_status = 128 + signal.SIGTERM
 
 
-#: Set by the handler, cleared when a block is entered and left (main thread only).
-_received = threading.Event()
+#: The interrupt the handlers raised in the current block, the first one (None: none yet).
+_received: list[type[KeyboardInterrupt]] = []
 
 
 def _raise_terminated(signum, frame):
-    _received.set()
+    _received.append(Terminated)
     raise Terminated()
 
 
-def termination_pending() -> bool:
-    """True inside :func:`sigterm_as_interrupt` once SIGTERM arrived, whether or not its
-    :class:`Terminated` got through where it landed."""
-    return _received.is_set()
+def _raise_interrupt(signum, frame):
+    _received.append(KeyboardInterrupt)
+    raise KeyboardInterrupt()
 
 
-def raise_if_terminated() -> None:
-    """Raise :class:`Terminated` if SIGTERM arrived (a loop's safe point)."""
-    if _received.is_set():
-        raise Terminated()
+def interrupt_pending() -> KeyboardInterrupt | None:
+    """Inside :func:`sigterm_as_interrupt`: the interrupt (:class:`Terminated` for SIGTERM,
+    :class:`KeyboardInterrupt` for Ctrl-C) that arrived first, whether or not it got through
+    where it landed; None if none did."""
+    return _received[0]() if _received else None
 
 
-def _quiet_about_terminated(previous):
+def raise_if_interrupted() -> None:
+    """Raise :func:`interrupt_pending`'s interrupt, if there is one (a loop's safe point)."""
+    pending = interrupt_pending()
+    if pending is not None:
+        raise pending
+
+
+def _quiet_about_interrupts(previous):
     def hook(unraisable) -> None:
-        if isinstance(unraisable.exc_value, Terminated):
+        if isinstance(unraisable.exc_value, KeyboardInterrupt):
             return  # recorded by the handler: the loops raise it again at their next check
         previous(unraisable)
 
@@ -62,17 +70,32 @@ def _quiet_about_terminated(previous):
 
 @contextlib.contextmanager
 def sigterm_as_interrupt() -> Iterator[None]:
-    """Raise :class:`Terminated` on SIGTERM inside the block (main thread only; elsewhere a no-op)."""
+    """Raise :class:`Terminated` on SIGTERM inside the block, and record it and Ctrl-C for
+    :func:`interrupt_pending` (main thread only; elsewhere a no-op). A SIGINT handler other than
+    Python's own is left alone."""
     if threading.current_thread() is not threading.main_thread():
         yield
         return
     _received.clear()
     previous = signal.signal(signal.SIGTERM, _raise_terminated)
+    own_sigint = signal.getsignal(signal.SIGINT) is signal.default_int_handler
+    if own_sigint:
+        signal.signal(signal.SIGINT, _raise_interrupt)
     previous_hook = sys.unraisablehook
-    sys.unraisablehook = _quiet_about_terminated(previous_hook)
+    sys.unraisablehook = _quiet_about_interrupts(previous_hook)
     try:
         yield
     finally:
         signal.signal(signal.SIGTERM, previous)
+        if own_sigint:
+            signal.signal(signal.SIGINT, signal.default_int_handler)
         sys.unraisablehook = previous_hook
         _received.clear()
+
+
+def silence_late_reports() -> None:
+    """After an interrupt, with the process about to exit: drop "Exception ignored" reports from
+    here on. An interrupt can land inside a library's constructor (a Dask future's, seen once in
+    25 Ctrl-Cs), and the half-built object fails in its ``__del__`` when it is freed at exit,
+    after the one "kept" line — a traceback that is not the user's news."""
+    sys.unraisablehook = lambda unraisable: None

@@ -73,13 +73,16 @@ fluid = "air"
 {sweeps}"""
 
 
-class LosesSigterm:
-    """Signals this process with SIGTERM from its ``__del__``, whose Python code then goes on:
-    the handler runs there, inside the ``__del__``, where its exception cannot propagate (Python
-    prints "Exception ignored in …" and continues) — as when the garbage collector releases a
-    Dask future the moment SIGTERM arrives."""
+class LosesSignal:
+    """Sends this process ``signum`` (SIGTERM by default) from its ``__del__``, whose Python code
+    then goes on: the handler runs there, inside the ``__del__``, where its exception cannot
+    propagate (Python prints "Exception ignored in …" and continues) — as when the garbage
+    collector releases a Dask future the moment the signal arrives."""
+
+    def __init__(self, signum: int = signal.SIGTERM):
+        self.signum = signum
 
     def __del__(self):
-        os.kill(os.getpid(), signal.SIGTERM)
+        os.kill(os.getpid(), self.signum)
         for _ in range(1000):  # the interpreter checks for signals at this loop's jumps
             pass

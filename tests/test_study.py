@@ -17,7 +17,7 @@ import numpy as np
 import pyarrow.parquet as pq
 import pytest
 
-from conftest import LosesSigterm
+from conftest import LosesSignal
 from robowing.analysis.cli import main
 from robowing.experiments.output_lock import output_lock
 from robowing.experiments.study.runner import TASK_PREFIX, local_cluster, parts_dir, run_study
@@ -197,7 +197,7 @@ def test_a_study_stops_on_a_sigterm_lost_where_it_landed(tmp_path, cluster_clien
 
     def write_then_lose_sigterm(*args):
         write(*args)
-        LosesSigterm()
+        LosesSignal()
 
     monkeypatch.setattr(runner, "_write_part", write_then_lose_sigterm)
     out = tmp_path / "lost.parquet"
@@ -438,3 +438,32 @@ def test_a_full_disk_while_a_part_is_written_is_one_line_and_no_half_part(tmp_pa
         run_study(SMOKE, out, client=cluster_client, scheduler_label="local", progress=False)
     assert len(str(exc.value).splitlines()) == 1
     assert not out.exists() and not list(parts_dir(out).glob("*.parquet")) and not list(parts_dir(out).glob("*.tmp"))
+
+
+def test_the_event_loop_log_drops_only_dasks_interrupted_sync_cancel():
+    """An interrupt inside distributed.utils.sync before its future exists makes its cancel
+    callback fail with a NameError on the event loop; that one record is dropped, no other."""
+    import logging
+
+    from robowing.experiments.study.runner import _InterruptedSyncCancel
+
+    def sync():  # the shape of distributed.utils.sync: cancel() reads a future not yet bound
+        def cancel():
+            return future is not None
+
+        try:
+            cancel()
+        except NameError:
+            return sys.exc_info()
+        future = None  # noqa: F841
+
+    def record(callback: str, exc_info) -> logging.LogRecord:
+        return logging.LogRecord("tornado.application", logging.ERROR, __file__, 1, "Exception in callback %r", (callback,), exc_info)
+
+    drop = _InterruptedSyncCancel()
+    assert not drop.filter(record("functools.partial(<function sync.<locals>.cancel at 0x7f>)", sync()))
+    assert drop.filter(record("functools.partial(<function other at 0x7f>)", sync()))
+    try:
+        raise ValueError("a real bug on the loop")
+    except ValueError:
+        assert drop.filter(record("functools.partial(<function sync.<locals>.cancel at 0x7f>)", sys.exc_info()))

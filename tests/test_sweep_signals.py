@@ -22,7 +22,7 @@ from robowing.experiments.output_lock import output_lock
 from robowing.experiments.protocol import load_protocol
 from robowing.experiments.sweep import SerialExecutor, parts_dir, run_sweep
 from robowing.kinematics.config import InputError
-from conftest import LosesSigterm, protocol_toml
+from conftest import LosesSignal, protocol_toml
 
 psutil = pytest.importorskip("psutil")
 
@@ -145,17 +145,22 @@ def test_resume_with_force_is_refused(protocol_file, tmp_path, capsys):
         run_sweep(load_protocol(protocol_file), tmp_path / "y.mcap", resume=True, force=True)
 
 
+@pytest.mark.parametrize("signum, raised", [(signal.SIGTERM, "Terminated"), (signal.SIGINT, "KeyboardInterrupt")])
+def test_a_signal_lost_inside_a_del_is_still_seen_and_not_printed(signum, raised, capfd):
+    from robowing.experiments import termination
+    from robowing.experiments.termination import interrupt_pending, raise_if_interrupted, sigterm_as_interrupt
 
-def test_a_sigterm_lost_inside_a_del_is_still_seen_and_not_printed(capfd):
-    from robowing.experiments.termination import Terminated, raise_if_terminated, sigterm_as_interrupt, termination_pending
-
+    handlers = signal.getsignal(signal.SIGINT), signal.getsignal(signal.SIGTERM)
+    assert handlers[0] is signal.default_int_handler  # Python's own, as in the command line
     with sigterm_as_interrupt():
-        assert not termination_pending()
-        LosesSigterm()  # freed at once: the Terminated raised in its __del__ is lost
-        assert termination_pending()
-        with pytest.raises(Terminated):
-            raise_if_terminated()
-    assert not termination_pending()  # the block's own, cleared when it is left
+        assert interrupt_pending() is None
+        LosesSignal(signum)  # freed at once: the exception raised in its __del__ is lost
+        assert type(interrupt_pending()).__name__ == raised
+        with pytest.raises(KeyboardInterrupt) as exc:
+            raise_if_interrupted()
+        assert type(exc.value) is getattr(termination, raised, KeyboardInterrupt)
+    assert interrupt_pending() is None  # the block's own, cleared when it is left
+    assert (signal.getsignal(signal.SIGINT), signal.getsignal(signal.SIGTERM)) == handlers
     assert "Exception ignored" not in capfd.readouterr().err
 
 
@@ -170,7 +175,7 @@ def test_a_sweep_stops_on_a_sigterm_lost_where_it_landed(protocol_file, tmp_path
         write(path, data)
         written.append(path)
         if len(written) == 2:  # the manifest, then the first part
-            LosesSigterm()
+            LosesSignal()
 
     monkeypatch.setattr(sweep, "_write_atomic", write_then_lose_sigterm)
     out = tmp_path / "lost.mcap"

@@ -32,6 +32,7 @@ def run(args) -> int:
     from robowing.experiments.study.runner import StudyFailed, parts_dir, run_study, stored_ranges, validate_engine
     from robowing.experiments.study.spec import load_study
     from robowing.experiments.output_files import check_output_dir
+    from robowing.experiments.termination import silence_late_reports
 
     validate_engine(args.scheduler, args.scheduler_file, args.workers)
     if args.figures:  # checked before the study runs, not after
@@ -47,6 +48,7 @@ def run(args) -> int:
         parts = parts_dir(out)
         kept = sum(b - a for a, b in stored_ranges(parts, spec.digest)) if parts.is_dir() else 0
         print(f"robowing study: {kept} of {spec.n_cells} cells kept in {parts}; run again with --resume to finish", file=sys.stderr)
+        silence_late_reports()
         return getattr(exc, "exit_status", 130)
     except StudyFailed as exc:
         print(f"robowing study: failed: {exc}", file=sys.stderr)

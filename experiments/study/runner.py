@@ -26,6 +26,7 @@
 
 from __future__ import annotations
 
+import contextlib
 import json
 import logging
 import math
@@ -44,7 +45,7 @@ from robowing.experiments.output_lock import output_lock
 from robowing.experiments.progress import ProgressLine, clock
 from robowing.experiments.study.cell import VersionMismatch, code_version, run_batch, table_schema
 from robowing.experiments.study.spec import StudySpec
-from robowing.experiments.termination import raise_if_terminated, sigterm_as_interrupt
+from robowing.experiments.termination import raise_if_interrupted, sigterm_as_interrupt
 from robowing.kinematics.config import InputError
 
 __all__ = ["run_study", "local_cluster", "StudyResult", "StudyFailed", "parts_dir", "stored_ranges", "validate_engine", "TASK_PREFIX"]
@@ -352,7 +353,7 @@ def run_study(
         raise InputError(f"task_seconds = {task_seconds!r}, tasks_per_worker = {tasks_per_worker!r}: must be > 0 and >= 1")
     version = code_version()
     result = StudyResult(path=out, n_cells=spec.n_cells)
-    with output_lock(out), sigterm_as_interrupt():
+    with output_lock(out), sigterm_as_interrupt(), _without_interrupted_sync_noise():
         if out.exists() and not force:
             if resume and _complete_table(out, spec):
                 result.already_complete = True
@@ -390,6 +391,27 @@ def run_study(
         _merge(parts, out, spec, force)
     result.elapsed_s = time.perf_counter() - t0
     return result
+
+
+class _InterruptedSyncCancel(logging.Filter):
+    """Drops one record: an interrupt that lands in ``distributed.utils.sync`` before its future
+    exists leaves a ``cancel`` callback that fails on the event loop with "cannot access free
+    variable 'future'" (a Dask bug, seen once in ten Ctrl-Cs), logged above the one "kept" line."""
+
+    def filter(self, record: logging.LogRecord) -> bool:
+        exc = record.exc_info[1] if record.exc_info else None
+        return not (isinstance(exc, NameError) and "sync.<locals>.cancel" in record.getMessage())
+
+
+@contextlib.contextmanager
+def _without_interrupted_sync_noise():
+    """:class:`_InterruptedSyncCancel` on the event loop's error log inside the block."""
+    log, drop = logging.getLogger("tornado.application"), _InterruptedSyncCancel()
+    log.addFilter(drop)
+    try:
+        yield
+    finally:
+        log.removeFilter(drop)
 
 
 def _silence_distributed_logs() -> None:
@@ -464,7 +486,7 @@ def _run_batches(client, spec, parts, batches, version, result, bar, task_second
             bar.advance(n)
             if on_part is not None:
                 on_part(start, stop)
-            raise_if_terminated()  # a SIGTERM whose exception was lost where it landed
+            raise_if_interrupted()  # a SIGTERM or Ctrl-C whose exception was lost where it landed
             now = time.perf_counter()
             if now - last_poll > 2.0:  # workers come and go; the window follows them
                 workers, last_poll = max(_n_workers(client), 1), now
