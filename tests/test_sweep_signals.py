@@ -1,6 +1,7 @@
 """A sweep under signals, and against a second writer: real processes, real signals.
 
-SIGTERM is handled as Ctrl-C (the finished parts kept, one "kept" line, exit 143) and
+SIGTERM is handled as Ctrl-C (the finished parts kept, one "kept" line, exit 143; 130 for
+Ctrl-C) and
 ``--resume`` then finishes the very file an uninterrupted sweep writes; SIGKILL of the parent
 leaves no worker behind; a second sweep or resume of the same output is refused while the first
 holds it; ``--resume --force`` is refused; finishing deletes only the sweep's own files.
@@ -68,11 +69,11 @@ def gone(pids: list[int], timeout_s: float) -> list[int]:
 
 @pytest.fixture(scope="module")
 def signalled(protocol_file, tmp_path_factory):
-    """Two sweeps started together (one process start's wait, not two): one gets SIGTERM, the
-    other SIGKILL, once their workers have finished runs. Returns, for each, the output, the
-    worker PIDs seen before the signal, the exit status and stderr."""
+    """Three sweeps started together (one process start's wait, not three): they get SIGTERM,
+    SIGKILL and SIGINT (Ctrl-C), once their workers have finished runs. Returns, for each, the
+    output, the worker PIDs seen before the signal, the exit status and stderr."""
     d = tmp_path_factory.mktemp("signalled")
-    runs = {"term": (d / "term.mcap", 1, signal.SIGTERM), "kill": (d / "kill.mcap", 2, signal.SIGKILL)}
+    runs = {"term": (d / "term.mcap", 1, signal.SIGTERM), "kill": (d / "kill.mcap", 2, signal.SIGKILL), "int": (d / "int.mcap", 1, signal.SIGINT)}
     procs = {k: start_sweep(protocol_file, out, workers) for k, (out, workers, _) in runs.items()}
     result = {}
     # Each is signalled as soon as it has finished runs, watched side by side: waiting for one
@@ -117,6 +118,14 @@ def test_sigterm_keeps_the_parts_exits_143_and_resume_gives_the_uninterrupted_fi
     run_sweep(load_protocol(protocol_file), reference, executor=SerialExecutor(), progress=False)
     assert out.read_bytes() == reference.read_bytes()
     assert not parts_dir(out).exists()
+
+
+def test_ctrl_c_keeps_the_parts_in_one_line_and_exits_130(signalled):
+    ctrl_c = signalled["int"]
+    assert ctrl_c["code"] == 130, ctrl_c["err"]
+    lines = ctrl_c["err"].splitlines()
+    assert len(lines) == 1 and " runs kept in " in lines[0] and "--resume" in lines[0], ctrl_c["err"]
+    assert ctrl_c["workers"] and gone(ctrl_c["workers"], 5.0) == []
 
 
 def test_no_worker_outlives_a_killed_sweep(signalled):

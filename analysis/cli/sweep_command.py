@@ -83,9 +83,7 @@ def run(args) -> int:
         parts = parts_dir(out)
         kept = len(list(parts.glob("[0-9]*.mcap"))) if parts.is_dir() else 0
         print(f"robowing sweep: {kept} of {len(protocol.runs)} runs kept in {parts}; run again with --resume to finish", file=sys.stderr)
-        if isinstance(exc, Terminated):
-            return exc.exit_status
-        raise
+        return exc.exit_status if isinstance(exc, Terminated) else 130  # one line for Ctrl-C too
     sweep = read_sweep(result.path, channels=())
     print(f"{protocol.name}: {result.n_runs} runs (seed {protocol.seed}); stroke-averaged pair loads, measured and true")
     print(format_table(summary_rows(sweep)))
