@@ -1,10 +1,10 @@
 """A sweep under signals, and against a second writer: real processes, real signals.
 
 SIGTERM is handled as Ctrl-C (the finished parts kept, one "kept" line, exit 143; 130 for
-Ctrl-C) and
-``--resume`` then finishes the very file an uninterrupted sweep writes; SIGKILL of the parent
-leaves no worker behind; a second sweep or resume of the same output is refused while the first
-holds it; ``--resume --force`` is refused; finishing deletes only the sweep's own files.
+Ctrl-C) and ``--resume`` then finishes the very file an uninterrupted sweep writes; SIGKILL of
+the parent leaves no worker behind; a second sweep or resume of the same output is refused while
+the first holds it; ``--resume --force`` is refused; finishing deletes only the sweep's own
+files; a signal whose exception is lost inside a ``__del__`` still stops the sweep.
 """
 
 from __future__ import annotations
