@@ -155,7 +155,10 @@ def _alive_in_session(sid: int) -> list[str]:
     return [line for line in ps.splitlines() if line.split()[0] == str(sid) and not line.split()[1].startswith("Z")]
 
 
-def test_sigterm_keeps_the_parts_and_resume_gives_the_same_table(tmp_path, smoke_table, cluster_client):
+@pytest.mark.parametrize("to_group", [False, True], ids=["parent", "process-group"])
+def test_sigterm_keeps_the_parts_and_resume_gives_the_same_table(to_group, tmp_path, smoke_table, cluster_client):
+    """SIGTERM to the command, or to its whole process group (systemd, ``timeout``, a batch
+    scheduler: the local workers get it too)."""
     out = tmp_path / "interrupted.parquet"
     cmd = [sys.executable, "-m", "robowing", "study", "smoke", "--out", str(out), "--workers", "2", "--quiet"]
     proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True, cwd=tmp_path)
@@ -166,7 +169,10 @@ def test_sigterm_keeps_the_parts_and_resume_gives_the_same_table(tmp_path, smoke
             assert proc.poll() is None, proc.communicate()
             assert time.monotonic() < deadline, "no part appeared"
             time.sleep(0.02)
-        proc.send_signal(signal.SIGTERM)
+        if to_group:
+            os.killpg(proc.pid, signal.SIGTERM)
+        else:
+            proc.send_signal(signal.SIGTERM)
         _, err = proc.communicate(timeout=60)
     finally:
         if proc.poll() is None:
