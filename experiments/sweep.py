@@ -137,20 +137,53 @@ class _Task:
 def _execute(run_fn: RunFunction, task: _Task, metadata: Mapping[str, Any]) -> tuple[int, bytes]:
     """In a worker: play one run and encode it as a one-run sweep file (bytes) with the part
     metadata ``metadata``."""
+    global _playing
+    if _terminating is not None:  # SIGTERM came while this worker was between runs
+        os._exit(_terminating)
+    _playing = True
     try:
-        record = run_fn(task.condition, task.run_id, task.seed["run_seed"], task.settings)
-    except InputError as exc:
-        raise InputError(f"run {task.run_id}: {exc}") from None
-    if not isinstance(record, RunRecord) or record.run_id != task.run_id:
-        raise RuntimeError(f"run {task.run_id}: the run function returned {type(record).__name__} {getattr(record, 'run_id', '')!r}")
-    buf = io.BytesIO()
-    writer = SweepWriter(buf, metadata)
-    first, end = task.channel_ids or (None, None)
-    writer.add_run(record, index=task.index, seed=task.seed, first_channel_id=first)
-    if end is not None and writer.last_channel_id >= end:
-        raise RuntimeError(f"run {task.run_id}: more channels than the run function's channel_names lists ({end - first})")
-    writer.finish()
-    return task.index, buf.getvalue()
+        try:
+            record = run_fn(task.condition, task.run_id, task.seed["run_seed"], task.settings)
+        except InputError as exc:
+            raise InputError(f"run {task.run_id}: {exc}") from None
+        if not isinstance(record, RunRecord) or record.run_id != task.run_id:
+            raise RuntimeError(f"run {task.run_id}: the run function returned {type(record).__name__} {getattr(record, 'run_id', '')!r}")
+        buf = io.BytesIO()
+        writer = SweepWriter(buf, metadata)
+        first, end = task.channel_ids or (None, None)
+        writer.add_run(record, index=task.index, seed=task.seed, first_channel_id=first)
+        if end is not None and writer.last_channel_id >= end:
+            raise RuntimeError(f"run {task.run_id}: more channels than the run function's channel_names lists ({end - first})")
+        writer.finish()
+        return task.index, buf.getvalue()
+    finally:
+        _playing = False
+
+
+#: In a worker: True while it plays a run (:func:`_execute`); False while it waits for one or
+#: the pool sends its result back.
+_playing = False
+#: In a worker: the exit status SIGTERM asked for (None: none came).
+_terminating: int | None = None
+#: [s] how long a worker that gets SIGTERM between runs lives on: long enough to finish
+#: sending a result to the parent (a few MB through a pipe the parent reads at once).
+SEND_GRACE_S = 1.0
+
+
+def _worker_sigterm(signum, frame) -> None:
+    """In a worker: SIGTERM ends it — at once while it plays a run (the pool sees a worker gone
+    and fails the run), a moment later otherwise. Between runs a result may be on its way to
+    the parent, and a worker that dies in the middle of writing it leaves the parent's pool
+    reading a message that never ends: a sweep sent SIGTERM to its whole process group (systemd,
+    ``timeout``) hung in 1 of 4 tries. It does not start another run meanwhile."""
+    global _terminating
+    status = 128 + signum
+    if _playing:
+        os._exit(status)
+    _terminating = status
+    timer = threading.Timer(SEND_GRACE_S, os._exit, args=(status,))
+    timer.daemon = True
+    timer.start()
 
 
 _PR_SET_PDEATHSIG = 1  # linux/prctl.h
@@ -162,11 +195,12 @@ def _worker_init(parent_pid: int) -> None:
     never outlive the parent, however it dies. On Linux the kernel kills the worker when its
     parent exits (``PR_SET_PDEATHSIG``); elsewhere a thread polls the parent's PID.
 
-    SIGTERM keeps its default (the worker ends): a forked worker would otherwise inherit the
-    parent's ``termination.sigterm_as_interrupt`` handler, and the pool itself stops the workers of a
-    broken pool with SIGTERM and then waits for them."""
+    SIGTERM ends the worker (:func:`_worker_sigterm`, never mid-way through sending a result): a
+    forked worker would otherwise inherit the parent's ``termination.sigterm_as_interrupt``
+    handler, and the pool itself stops the workers of a broken pool with SIGTERM and then waits
+    for them."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
-    signal.signal(signal.SIGTERM, signal.SIG_DFL)
+    signal.signal(signal.SIGTERM, _worker_sigterm)
     # One BLAS thread per worker (a forked worker inherits the parent's limit; a spawned one
     # does not): see run_sweep.
     threadpoolctl.threadpool_limits(1)

@@ -192,3 +192,33 @@ def test_a_sweep_stops_on_a_sigterm_lost_where_it_landed(protocol_file, tmp_path
         run_sweep(load_protocol(protocol_file), out, executor=SerialExecutor(), progress=False, in_flight=1)
     kept = list(parts_dir(out).glob("[0-9]*.mcap"))
     assert 1 <= len(kept) < N_RUNS and not out.exists()  # stopped, not run to the end
+
+
+def _returns_a_large_result(marker: str, n_bytes: int) -> bytes:
+    """In a pool worker: a result large enough to take a while through the pipe; ``marker``
+    is written just before it is returned."""
+    data = bytes(n_bytes)
+    Path(marker).write_text("returning")
+    return data
+
+
+def test_a_worker_sent_sigterm_while_its_result_is_on_the_way_finishes_sending_it(tmp_path):
+    """A worker that died in the middle of writing a result left the parent's pool reading a
+    message that never ends (a sweep hung on SIGTERM to its process group, 5 of 20 tries)."""
+    import concurrent.futures as cf
+    import multiprocessing
+
+    import robowing.experiments.sweep as sweep
+
+    marker, n_bytes = tmp_path / "returning", 32 * 2**20
+    context = multiprocessing.get_context("fork")
+    with cf.ProcessPoolExecutor(1, mp_context=context, initializer=sweep._worker_init, initargs=(os.getpid(),)) as pool:
+        worker = pool.submit(os.getpid).result(timeout=30)
+        result = pool.submit(_returns_a_large_result, str(marker), n_bytes)
+        t_end = time.monotonic() + 30
+        while not marker.exists():
+            assert time.monotonic() < t_end, "the task never ran"
+            time.sleep(0.001)
+        os.kill(worker, signal.SIGTERM)
+        assert len(result.result(timeout=30)) == n_bytes  # sent whole, then the worker ends
+    assert gone([worker], 5.0) == []
