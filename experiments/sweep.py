@@ -174,8 +174,8 @@ def _worker_sigterm(signum, frame) -> None:
     """In a worker: SIGTERM ends it — at once while it plays a run (the pool sees a worker gone
     and fails the run), a moment later otherwise. Between runs a result may be on its way to
     the parent, and a worker that dies in the middle of writing it leaves the parent's pool
-    reading a message that never ends: a sweep sent SIGTERM to its whole process group (systemd,
-    ``timeout``) hung in 1 of 4 tries. It does not start another run meanwhile."""
+    reading a message that never ends: 5 of 20 sweeps sent SIGTERM to their whole process group
+    (systemd, ``timeout``) hung. It does not start another run meanwhile."""
     global _terminating
     status = 128 + signum
     if _playing:
