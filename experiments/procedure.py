@@ -69,7 +69,7 @@ TARE_FLUID = "air"
 _STATIC_COMPONENTS = ("gravity", "buoyancy")
 
 
-#: Parameter objects loaded in this process: (loader, argument, file path, size, mtime) -> object.
+#: Parameter objects loaded in this process: (loader, argument, device, inode, size, mtime) -> object.
 _LOADED: dict[tuple, Any] = {}
 _LOADED_MAX = 64
 

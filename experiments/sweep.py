@@ -59,7 +59,7 @@ from robowing.experiments.termination import interrupt_pending
 from robowing.kinematics.config import InputError
 from robowing.rig.allocator import tune_allocator
 
-__all__ = ["RunFunction", "measure_run", "run_seeds", "default_output", "parts_dir", "check_capacity", "run_sweep", "SweepResult", "SerialExecutor"]
+__all__ = ["RunFunction", "measure_run", "run_seeds", "default_output", "parts_dir", "kept_runs", "check_capacity", "run_sweep", "SweepResult", "SerialExecutor"]
 
 #: ``run_fn(condition, run_id, seed, settings) -> RunRecord``; ``settings`` are the run's
 #: measurement keywords (:meth:`Protocol.settings_for`). Must be picklable (a module-level function).
@@ -557,10 +557,14 @@ def _play(executor, workers, in_flight, run_fn, todo, metadata, digest, parts, r
             executor.shutdown(wait=True, cancel_futures=True)
 
 
+def kept_runs(parts: Path) -> int:
+    """How many finished runs ``parts`` (:func:`parts_dir`) holds: its part files."""
+    return sum(1 for p in parts.glob("[0-9]*.mcap") if re.fullmatch(r"\d{5,}\.mcap", p.name)) if parts.is_dir() else 0
+
+
 def _kept(exc: OutputError, parts: Path, n_runs: int) -> OutputError:
     """``exc``'s line, with the runs kept in ``parts`` and how to finish."""
-    kept = sum(1 for p in parts.glob("[0-9]*.mcap") if re.fullmatch(r"\d{5,}\.mcap", p.name)) if parts.is_dir() else 0
-    return OutputError(f"{exc}; {kept} of {n_runs} runs kept in {parts}: make room and run again with --resume")
+    return OutputError(f"{exc}; {kept_runs(parts)} of {n_runs} runs kept in {parts}: make room and run again with --resume")
 
 
 def _run_tasks(executor, run_fn, todo, metadata, digest, parts, result, bar, protocol, in_flight, merge: _Merge) -> None:
@@ -583,10 +587,11 @@ def _run_tasks(executor, run_fn, todo, metadata, digest, parts, result, bar, pro
 
     top_up()
     while running:
-        if failure is None and interrupt_pending() is not None:
+        pending = interrupt_pending() if failure is None else None
+        if pending is not None:
             # A SIGTERM or Ctrl-C whose exception was lost where it landed (a __del__): as if it
             # got through.
-            failure = interrupt_pending()
+            failure = pending
             for f in running:
                 f.cancel()
         try:

@@ -70,7 +70,7 @@ def format_table(rows) -> str:
 def run(args) -> int:
     # Imported here, not at the top: every command's module is imported to build the parser.
     from robowing.experiments.mcap_log import read_sweep
-    from robowing.experiments.sweep import default_output, parts_dir, run_sweep
+    from robowing.experiments.sweep import default_output, kept_runs, parts_dir, run_sweep
     protocol = load_protocol(args.protocol)
     if args.seed is not None:
         protocol = protocol.with_seed(args.seed)
@@ -81,8 +81,7 @@ def run(args) -> int:
             result = run_sweep(protocol, out, workers=args.workers, resume=args.resume, force=args.force, progress=not args.quiet)
     except KeyboardInterrupt as exc:
         parts = parts_dir(out)
-        kept = len(list(parts.glob("[0-9]*.mcap"))) if parts.is_dir() else 0
-        print(f"robowing sweep: {kept} of {len(protocol.runs)} runs kept in {parts}; run again with --resume to finish", file=sys.stderr)
+        print(f"robowing sweep: {kept_runs(parts)} of {len(protocol.runs)} runs kept in {parts}; run again with --resume to finish", file=sys.stderr)
         return exc.exit_status if isinstance(exc, Terminated) else 130  # one line for Ctrl-C too
     sweep = read_sweep(result.path, channels=())
     print(f"{protocol.name}: {result.n_runs} runs (seed {protocol.seed}); stroke-averaged pair loads, measured and true")
