@@ -27,16 +27,17 @@ from conftest import LosesSignal, protocol_toml
 
 psutil = pytest.importorskip("psutil")
 
-# 36 short noise-free runs (one warm-up and one measured stroke at 40 Hz): long enough to be
-# caught in the middle, short enough for CI.
+# 72 short noise-free runs (one warm-up and one measured stroke at 40 Hz): long enough to be
+# caught in the middle, short enough for CI. (With 36, three sweeps started together on two
+# cores could, once, all but finish one of them before the starved test process looked.)
 PROTOCOL = protocol_toml("signals", 2, """\
 [[sweep]]
 name = "f"
 axes = ["roll", "pitch", "yaw"]
 freq_hz = [0.4, 0.45]
 omega_deg_s = [8.0, 12.0]
-""", sample_rate_hz=40.0, noise=False, repeats=3, n_symmetric=1)
-N_RUNS = 36
+""", sample_rate_hz=40.0, noise=False, repeats=6, n_symmetric=1)
+N_RUNS = 72
 
 
 @pytest.fixture(scope="module")
