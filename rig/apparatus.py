@@ -21,7 +21,7 @@ from pathlib import Path
 import numpy as np
 
 from robowing.kinematics.config import InputError, data_dir, load_toml, require_keys, require_range
-from robowing.kinematics.frames import by_columns, mirror_wrench
+from robowing.kinematics.frames import mirror_wrench
 from robowing.kinematics.motion_spec import MotionSpec
 from robowing.kinematics.trajectory import Trajectory, build_trajectory, mirrored_trajectory
 from robowing.rig.fluid import Fluid
@@ -91,6 +91,33 @@ def _outline_reach(wing: Wing) -> float:
     return float(np.sqrt((outline * outline).sum(axis=1)).max())
 
 
+@lru_cache(maxsize=16)
+def _outline_box(wing: Wing) -> tuple[float, float, float, float]:
+    """(x_min, x_max, y_min, y_max) [m] of the in-plane outline (:func:`_outline_wing`), once per wing."""
+    (x_min, y_min), (x_max, y_max) = _outline_wing(wing).min(axis=0), _outline_wing(wing).max(axis=0)
+    return float(x_min), float(x_max), float(y_min), float(y_max)
+
+
+def _box_extremes(in_plane: np.ndarray, box: tuple[float, float, float, float]) -> tuple[np.ndarray, np.ndarray]:
+    """Bounds (low, high), each (k, T') [m], on the lab coordinates of every outline point
+    about the origin, from the outline's bounding box: ``in_plane`` (2, k, T') holds, per lab
+    axis and sample, the lab components ``a`` of the wing's x_w and y_w, and over a box a
+    linear function ``a·p`` is extreme at a corner, ``Σ_m extreme(a_m min_m, a_m max_m)``."""
+    x_min, x_max, y_min, y_max = box
+    a_x, a_y = in_plane
+    at = (a_x * x_min, a_x * x_max, a_y * y_min, a_y * y_max)
+    low = np.minimum(at[0], at[1]) + np.minimum(at[2], at[3])
+    high = np.maximum(at[0], at[1]) + np.maximum(at[2], at[3])
+    return low, high
+
+
+def _inside(extremes: tuple[np.ndarray, np.ndarray], origin: np.ndarray, dims: np.ndarray) -> bool:
+    """Whether coordinates ``extremes`` (low, high), each (k, T') about the origin ``origin``
+    (k, T') [m] in the tank, stay within [0, dims] (k,) on every axis and sample."""
+    low, high = extremes
+    return bool(((low + origin).min(axis=1) >= 0.0).all() and ((high + origin).max(axis=1) <= dims).all())
+
+
 def check_envelope(traj: Trajectory, wing: Wing, apparatus: Apparatus, side: str = "right") -> None:
     """Raise :class:`InputError` if the plane tilts too far or the wing leaves the tank."""
     spec = traj.spec
@@ -103,25 +130,34 @@ def check_envelope(traj: Trajectory, wing: Wing, apparatus: Apparatus, side: str
         )
     step = max(1, traj.t_s.size // 2000)
     outline = _outline_wing(wing)
-    origin = traj.origin_lab_m[::step] + np.asarray(apparatus.origin_in_tank_m)  # (T', 3)
+    if any(spec.velocity_stroke_m_s):
+        origin = traj.origin_lab_m[::step] + np.asarray(apparatus.origin_in_tank_m)  # (T', 3)
+    else:  # a plane that only turns keeps its origin where it started
+        origin = (traj.origin_lab_m[0] + np.asarray(apparatus.origin_in_tank_m))[None, :]  # (1, 3)
     dims = np.array([apparatus.tank_length_m, apparatus.tank_width_m, apparatus.tank_height_m])
     # No outline point is farther than `reach` from the origin, so a lab axis along which the
     # origin's whole range stays `reach` inside both walls cannot be left (every axis of a run
     # that only turns the plane, but the height with this wing and tank): only the others are
     # placed point by point.
     reach = _outline_reach(wing)
-    axes = [i for i in range(3) if origin[:, i].min() - reach < 0.0 or origin[:, i].max() + reach > dims[i]]
+    lowest, highest = origin.min(axis=0).tolist(), origin.max(axis=0).tolist()
+    axes = [i for i in range(3) if lowest[i] - reach < 0.0 or highest[i] + reach > dims[i]]
     if not axes:
         return
-    R_WS = by_columns(traj.wings[side].R_wing_to_stroke[::step])
-    R_SL = by_columns(traj.R_stroke_to_lab[::step])[axes]
+    # (3, 2, T') and (k, 3, T') views: the entries needed, each along time (einsum reads the
+    # strides; a contiguous copy of every entry first costs more than it saves).
+    R_WS = traj.wings[side].R_wing_to_stroke.transpose(1, 2, 0)[:, :2, ::step]
+    R_SL = traj.R_stroke_to_lab.transpose(1, 2, 0)[axes, :, ::step]
     n, k = R_WS.shape[-1], len(axes)
     # The first two columns of R_WL = R_SL R_WS place the in-plane outline: (2, k, T') of them
     # for the k lab axes, then one (P, 2) @ (2, k T') product gives every point's coordinates;
     # the origin, the same for every point of a sample, is added after the extremes over the
-    # outline.
-    in_plane = np.einsum("ijt,jkt->kit", R_SL, R_WS[:, :2]).reshape(2, k * n)
-    coords = outline @ in_plane  # (P, k T'): reduced over P, contiguous in k T'
+    # outline. First the outline's bounding box: a sufficient test, a tenth of the points'
+    # cost, that decides every run not close to a wall (all of the paper's protocol).
+    in_plane = np.einsum("ijt,jkt->kit", R_SL, R_WS)  # (2, k, T')
+    if _inside(_box_extremes(in_plane, _outline_box(wing)), origin.T[axes], dims[axes]):
+        return
+    coords = outline @ in_plane.reshape(2, k * n)  # (P, k T'): reduced over P, contiguous in k T'
     low = (coords.min(axis=0).reshape(k, n) + origin.T[axes]).min(axis=1)
     high = (coords.max(axis=0).reshape(k, n) + origin.T[axes]).max(axis=1)
     names = ("length (x)", "width (y)", "height (z)")

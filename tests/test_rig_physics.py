@@ -182,6 +182,24 @@ def test_the_envelope_check_decides_as_every_outline_point_placed_in_the_lab(axi
             check_envelope(traj, wing, tank(tight))
 
 
+def test_the_outline_box_brackets_every_outline_point(wing):
+    # check_envelope's first, sufficient test: bounds from the outline's bounding box must hold
+    # every outline point's coordinate, for any in-plane direction (random rotations here),
+    # and be reached by the box's corners (no looser than the box).
+    from robowing.rig.apparatus import _box_extremes, _outline_box, _outline_wing
+
+    rng = np.random.default_rng(3)
+    a = rng.normal(size=(2, 3, 500))  # (x_w, y_w) lab components, 3 axes, 500 samples
+    low, high = _box_extremes(a, _outline_box(wing))
+    coords = np.einsum("pm,mkt->pkt", _outline_wing(wing), a)
+    assert np.all(low <= coords.min(axis=0) + 1e-15) and np.all(high >= coords.max(axis=0) - 1e-15)
+    x_min, x_max, y_min, y_max = _outline_box(wing)
+    corners = np.array([[x_min, y_min], [x_min, y_max], [x_max, y_min], [x_max, y_max]])
+    at_corners = np.einsum("pm,mkt->pkt", corners, a)
+    assert np.allclose(low, at_corners.min(axis=0), rtol=0, atol=1e-15)
+    assert np.allclose(high, at_corners.max(axis=0), rtol=0, atol=1e-15)
+
+
 def test_the_paper_protocol_fits_the_apparatus(wing):
     for axis in ("roll", "pitch", "yaw"):
         for n, w in [(0.15, 8.0), (0.45, 8.0), (0.4, 14.0)]:
