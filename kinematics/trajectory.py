@@ -141,7 +141,25 @@ def smoothstep_ramp(t, t0: float, duration: float):
     The integral is ∫_{t0}^{t} s dt', so it grows as ``t − t0 − duration/2`` after the ramp.
     """
     t = np.asarray(t, dtype=float)
-    x = np.minimum(np.maximum((t - t0) / duration, 0.0), 1.0)  # np.clip: the same, ~10 us more a call
+    x_raw = (t - t0) / duration
+    # Before the ramp (0, 0, 0) and after it (1, 0, duration/2 + t − t0 − duration): the
+    # samples of a run are mostly there, so the polynomial is evaluated only on the samples
+    # near the ramp, by the same formulas (:func:`_smoothstep_ramp_at`), and is bit for bit
+    # what it gives everywhere.
+    after = x_raw >= 1.0
+    s = after.astype(float)
+    ds = np.zeros_like(t)
+    integral = np.maximum(t - (t0 + duration), 0.0)
+    integral += np.where(after, duration * 0.5, 0.0)
+    near = np.flatnonzero((x_raw > -1e-9) & (x_raw < 1.0 + 1e-9))
+    if near.size:
+        s[near], ds[near], integral[near] = _smoothstep_ramp_at(t[near], x_raw[near], t0, duration)
+    return s, ds, integral
+
+
+def _smoothstep_ramp_at(t, x_raw, t0: float, duration: float):
+    """:func:`smoothstep_ramp` at times ``t`` with ``x_raw = (t − t0) / duration``, everywhere."""
+    x = np.minimum(np.maximum(x_raw, 0.0), 1.0)  # np.clip: the same, ~10 us more a call
     x2 = x * x  # products, not x**3 and x**4 (np.power calls the scalar pow)
     s = x2 * (3.0 - 2.0 * x)
     ds = np.where((t > t0) & (t < t0 + duration), 6.0 * x * (1.0 - x) / duration, 0.0)

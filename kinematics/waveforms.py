@@ -62,8 +62,16 @@ class Waveform:
 
         Every waveform here is a function of ``sin θ``, so its extrema sit at θ = π/2 + kπ.
         """
+        return self.reversal_time(self.reversal_index(t_hat))
+
+    def reversal_index(self, t_hat) -> np.ndarray:
+        """The whole number k (as floats) of the latest extremum at or before ``t_hat``, at θ =
+        π/2 + kπ (:meth:`last_reversal` is :meth:`reversal_time` of it)."""
         theta = TWO_PI * np.asarray(t_hat, dtype=float) + self.phase_rad
-        k = np.floor((theta - math.pi / 2) / math.pi + 1e-12)
+        return np.floor((theta - math.pi / 2) / math.pi + 1e-12)
+
+    def reversal_time(self, k) -> np.ndarray:
+        """Non-dimensional time of the extremum k (:meth:`reversal_index`)."""
         return (math.pi / 2 + k * math.pi - self.phase_rad) / TWO_PI
 
     def evaluate(self, t_hat) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

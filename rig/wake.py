@@ -32,7 +32,7 @@ from __future__ import annotations
 import numpy as np
 
 from robowing.kinematics.trajectory import Trajectory, quarter_stroke_offset, trajectory_at
-from robowing.kinematics.frames import by_columns, cross
+from robowing.kinematics.frames import cross
 from robowing.rig.blade import BladeMotion
 from robowing.rig.coefficients import CoefficientSet
 from robowing.rig.translational import StripFlow, strip_flow, translational_wrench
@@ -53,17 +53,19 @@ def wake_flow_wing(
     spec = traj.spec
     n = spec.freq_hz
     t = traj.t_s[sl]
-    t_rev = spec.stroke.last_reversal(n * t) / n
+    k_rev = spec.stroke.reversal_index(n * t)
+    t_rev = spec.stroke.reversal_time(k_rev) / n
     t_prev_mid = t_rev - 0.25 / n
     active = t_prev_mid >= -1e-9
     if not np.any(active):
         return np.zeros((t.size, 3)), np.zeros((t.size, 3))
     # Past velocities at each distinct previous mid-half-stroke (a few per run). They sit on
-    # the quarter-stroke grid (kinematics.trajectory.quarter_stroke_grid), 4 n t = k − c: index
+    # the quarter-stroke grid (kinematics.trajectory.quarter_stroke_grid), 4 n t = j − c: index
     # them by their grid step from the earliest (no sort; np.unique's cost a sample was the
-    # wake's largest), a few unused steps included.
+    # wake's largest), a few unused steps included. The reversal k is at 4 n t_rev = 1 + 2k − c
+    # (waveforms: θ = π/2 + kπ), so the middle of the half-stroke before it is grid step j = 2k.
     c = quarter_stroke_offset(spec)
-    keys = np.round(t_prev_mid * n * 4.0 + c).astype(np.int64)
+    keys = (2.0 * k_rev).astype(np.int64)
     first = int(keys.min())
     inverse = keys - first
     last = int(keys.max())
@@ -81,9 +83,11 @@ def wake_flow_wing(
     to_lab = lambda v: np.einsum("kij,kj->ik", R_SL_past, v)  # noqa: E731  (3, K)
     a_past = to_lab(grid.velocity_plane_stroke_m_s[past_sl])
     # Carried into today's wing frame, v_W = R_WSᵀ R_SLᵀ v_lab, component by component along
-    # T (kinematics.frames.by_columns): two contiguous einsums and a broadcast decay.
-    R_SL = by_columns(traj.R_stroke_to_lab[sl])
-    R_WS = by_columns(traj.wings[side].R_wing_to_stroke[sl]) if R_wing_cols is None else R_wing_cols
+    # T: two einsums on (3, 3, T) views, each entry along time, and a broadcast decay. (einsum
+    # reads the views' strides; the plane's pose is a slice of the samples' and the grid's
+    # block, which kinematics.frames.by_columns would copy.)
+    R_SL = traj.R_stroke_to_lab[sl].transpose(1, 2, 0)
+    R_WS = traj.wings[side].R_wing_to_stroke[sl].transpose(1, 2, 0) if R_wing_cols is None else R_wing_cols
     decay = np.where(active, k_w * np.exp(-(t - t_rev) * n / tau_strokes), 0.0)
 
     def to_wing_decayed(v_lab_K) -> np.ndarray:

@@ -248,3 +248,22 @@ def test_mirror_wrench_is_the_sign_per_component_bit_for_bit():
     # (M f, det(M) M τ) with the mirror matrix itself.
     np.testing.assert_array_equal(mirror_wrench(w), np.concatenate([w[:, :3] @ MIRROR_Y.T, -(w[:, 3:] @ MIRROR_Y.T)], axis=1))
     np.testing.assert_array_equal(mirror_wrench(w[0]), mirror_wrench(w)[0])
+
+
+def test_the_plane_rate_ramp_is_its_polynomial_everywhere_and_integrates_and_differentiates_right():
+    # smoothstep_ramp evaluates the polynomial only near the ramp: bit for bit the dense
+    # formulas at every time (the ramp's ends and their neighbouring floats included), and,
+    # checked numerically, ds = d(value)/dt and integral = ∫ value dt from t0.
+    from scipy.integrate import cumulative_trapezoid
+
+    from robowing.kinematics.trajectory import _smoothstep_ramp_at, smoothstep_ramp
+
+    t0, d = 4.75, 0.25
+    t = np.concatenate([np.linspace(0.0, 8.0, 80001), [t0, t0 + d, np.nextafter(t0, 0.0), np.nextafter(t0 + d, 9.0)]])
+    s, ds, integral = smoothstep_ramp(t, t0, d)
+    for got, dense in zip((s, ds, integral), _smoothstep_ramp_at(t, (t - t0) / d, t0, d)):
+        assert np.array_equal(got, dense)
+    grid = t[:80001]
+    assert np.allclose(np.gradient(s[:80001], grid), ds[:80001], rtol=0, atol=1e-3 * ds.max())
+    assert np.allclose(cumulative_trapezoid(s[:80001], grid, initial=0.0), integral[:80001], rtol=0, atol=1e-7)
+    assert s[0] == 0.0 and s[80000] == 1.0 and integral[80000] == pytest.approx(8.0 - t0 - d / 2, abs=1e-12)
