@@ -117,63 +117,60 @@ def exact_hydrodynamics(
     ``traj`` must have its plane's velocity identically zero (``rig.model`` decides);
     ``moments``: exact (``planform_moments``) or of a set of strips (``strip_moments``, to check
     against the strip model on the same nodes and weights). ``prefix = (k, wrenches, alpha)``:
-    the first k samples' hydrodynamics (for ``density``) are known and copied
-    (``rig.model.static_prefix_samples``).
+    the first k samples' hydrodynamics (for ``density``) and, with ``mass``, inertia
+    (``wrenches["inertia"]``) are known and copied (``rig.model.static_prefix_samples``): only
+    the samples after them are computed, every step from the wing's rates on.
     """
     # The block's order: the components that need the flow, then the added mass and the inertia,
     # adjacent, which one matrix product writes (rig.quadratic_loads).
     on = [c for c in ("translational", "rotational", "wake", "added_mass") if c in cfg.components]
+    names = on + (["inertia"] if mass is not None else [])
     T = traj.t_s.size
     start = 0 if prefix is None else prefix[0]
     cs = coefficient_set(cfg.coefficients)
-    R_cols = by_columns(traj.wings[side].R_wing_to_stroke)
-    bm_run = blade_motion(traj, side, UNIT_STRIP, wing.rotation_axis_chord_fraction, R_cols=R_cols, still=True)
-    bm = bm_run if start == 0 else replace(
-        bm_run, v_origin=bm_run.v_origin[start:], a_origin=bm_run.a_origin[start:], omega=bm_run.omega[start:], omega_dot=bm_run.omega_dot[start:]
-    )
+    R_cols = by_columns(traj.wings[side].R_wing_to_stroke)[:, :, start:]
+    bm = blade_motion(traj, side, UNIT_STRIP, wing.rotation_axis_chord_fraction, slice(start, None), R_cols=R_cols, still=True)
     flow = strip_flow(bm, *bm.axis_flow(), wing.cop_chord_fraction)
-    # Every wing-frame wrench goes into one component-major (C, 6, T) block, each of its
-    # columns contiguous, rotated into S by one contiguous einsum; the results are (T,6) views
-    # of the rotated block (columns contiguous, as every wrench of the force model).
-    n_out = len(on) + (mass is not None)
-    wing_frame = np.empty((n_out, 6, T))  # every row below is written whole (or zeroed)
-    n_flow = len([c for c in on if c != "added_mass"])
-    wing_frame[:n_flow, :, :start] = 0.0  # the known prefix, copied in after the rotation
-    tail = wing_frame[:, :, start:]
+    # Every wing-frame wrench goes into one component-major (C, 6, T') block over the computed
+    # samples, each of its columns contiguous, rotated into S by one contiguous einsum into the
+    # (C, 6, T) result, whose wrenches are (T,6) views (columns contiguous, as every wrench of
+    # the force model).
+    n_out = len(names)
+    wing_frame = np.empty((n_out, 6, T - start))  # every row below is written whole (or zeroed)
     if "translational" in on or "wake" in on:
         # Each wrench column of the unit strip times its moment, written straight into the block.
         scale = density * translational_scale(moments)
-        into = tail[on.index("translational")].T if "translational" in on else None
+        into = wing_frame[on.index("translational")].T if "translational" in on else None
         tr = translational_wrench(bm, flow, 1.0, cs, scale, into)
         if "wake" in on:
-            _, B = wake_flow_wing(traj, side, cfg.wake_flow_fraction, cfg.wake_decay_strokes, slice(start, None), R_cols[:, :, start:])
+            _, B = wake_flow_wing(traj, side, cfg.wake_flow_fraction, cfg.wake_decay_strokes, slice(start, None), R_cols)
             # A = 0: the plane has no velocity to leave behind. No wake yet (the first
             # half-stroke from rest): exactly zero.
             if B.any():
-                wake_wrench(bm, flow, (None, B), 1.0, cs, wing.cop_chord_fraction, tr, scale, tail[on.index("wake")].T)
+                wake_wrench(bm, flow, (None, B), 1.0, cs, wing.cop_chord_fraction, tr, scale, wing_frame[on.index("wake")].T)
             else:
-                tail[on.index("wake")] = 0.0
+                wing_frame[on.index("wake")] = 0.0
     if "rotational" in on:
-        rotational_wrench(bm, flow, 1.0, cfg.rotational_coefficient(wing), density * rotational_scale(moments), tail[on.index("rotational")].T)
+        rotational_wrench(bm, flow, 1.0, cfg.rotational_coefficient(wing), density * rotational_scale(moments), wing_frame[on.index("rotational")].T)
     quadratic = []  # (6, 9) matrices of the last rows of the block, in order
     if "added_mass" in on:
         quadratic.append(added_mass_matrix(added_mass_sums_from_moments(moments, wing.rotation_axis_chord_fraction, density), wing.rotation_axis_chord_fraction))
     if mass is not None:
         quadratic.append(inertia_matrix(mass))
     if quadratic:
-        # Over the whole run (a known prefix of the added mass is overwritten below).
-        basis = quadratic_basis(bm_run.omega.T, bm_run.omega_dot.T)
-        rows = wing_frame[n_out - len(quadratic) :].reshape(6 * len(quadratic), T)
+        basis = quadratic_basis(bm.omega.T, bm.omega_dot.T)
+        rows = wing_frame[n_out - len(quadratic) :].reshape(6 * len(quadratic), T - start)
         np.matmul(np.concatenate(quadratic), basis, out=rows)
-    # v_S = R v_W for the force and the torque of every component at once: (2C, 3, T) vectors
-    # by (3, 3, T) matrices, all contiguous along T — about half numpy's matmul of (C, T, 2, 3)
+    # v_S = R v_W for the force and the torque of every component at once: (2C, 3, T') vectors
+    # by (3, 3, T') matrices, all contiguous along T — about half numpy's matmul of (C, T, 2, 3)
     # by (T, 3, 3), which pays its overhead per 2x3 matrix.
-    stroke = np.einsum("ijt,cjt->cit", R_cols, wing_frame.reshape(2 * n_out, 3, T)).reshape(n_out, 6, T)
+    stroke = np.empty((n_out, 6, T))
+    np.einsum("ijt,cjt->cit", R_cols, wing_frame.reshape(2 * n_out, 3, T - start), out=stroke.reshape(2 * n_out, 3, T)[:, :, start:])
     alpha = np.empty((T, 1))
     alpha[start:] = flow.alpha
     if prefix is not None:
         _, known, known_alpha = prefix
-        for i, name in enumerate(on):
+        for i, name in enumerate(names):
             stroke[i, :, :start] = known[name][:start].T
         alpha[:start] = known_alpha[:start, :1]
     aero = {name: stroke[i].T for i, name in enumerate(on)}

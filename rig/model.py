@@ -231,13 +231,29 @@ def strip_aero_per_unit_density(traj: Trajectory, wing: Wing, cfg: RigConfig, si
     return out, alpha
 
 
+def _strip_inertia(traj: Trajectory, side: str, mp, prefix=None) -> np.ndarray:
+    """(T,6) the wing's inertial load in S (``rig.body_loads.inertia_wrench``) for the strip
+    model, its known first samples copied from ``prefix = (k, wrenches, alpha)`` as the exact
+    path does (:func:`static_prefix_samples`)."""
+    if prefix is None or "inertia" not in prefix[1]:
+        return inertia_wrench(traj, side, mp)
+    k, known, _ = prefix
+    out = np.empty((traj.t_s.size, 6))
+    out[:k] = known["inertia"][:k]
+    out[k:] = inertia_wrench(traj, side, mp, slice(k, None))
+    return out
+
+
 def static_prefix_samples(traj: Trajectory, other: "RigResult", wing: Wing, cfg: RigConfig) -> int:
-    """How many leading samples of ``traj`` have exactly the hydrodynamics ``other`` computed.
+    """How many leading samples of ``traj`` have exactly the hydrodynamics (and the inertia)
+    ``other`` computed.
 
     While the stroke plane is still (before its ramp starts) the fluid sees only the flapping:
     the plane's tilt does not enter the hydrodynamic loads in S, and the wake is carried by
-    ``R_SL(t)ᵀ R_SL(t')`` = I. So two runs with the same wing, model, flapping and timing — the
-    right wing and the mirrored left wing on the one apparatus — agree there (to round-off).
+    ``R_SL(t)ᵀ R_SL(t')`` = I; the wing's own acceleration is its flapping's (Ω = 0, a_O = 0).
+    So two runs with the same wing, model, flapping and timing — the right wing and the mirrored
+    left wing on the one apparatus — agree there (to round-off). (Not the weight and buoyancy:
+    they depend on the plane's tilt.)
     """
     a, b = traj.spec, other.trajectory.spec
     same = (
@@ -256,9 +272,15 @@ def static_prefix_samples(traj: Trajectory, other: "RigResult", wing: Wing, cfg:
     return int(np.count_nonzero(traj.t_s < a.motion_start_s))
 
 
-def _scaled_prefix(known: dict, k: int, factor: float) -> dict:
-    """component -> the first ``k`` samples of ``known`` times ``factor`` (the same arrays when 1)."""
-    return known if factor == 1.0 else {name: factor * w[:k] for name, w in known.items()}
+def _prefix_loads(other: "RigResult", side: str, k: int, factor: float) -> dict:
+    """component -> the known first ``k`` samples of ``other``'s loads on ``side``: its
+    hydrodynamics times ``factor`` (the same arrays when 1) and, when it has it, its inertia,
+    which with the plane still depends only on the flapping (the same arrays)."""
+    known = other.aero_hydro[side]
+    loads = known if factor == 1.0 else {name: factor * w[:k] for name, w in known.items()}
+    if "inertia" in other.wrench_stroke.get(side, {}):
+        loads = {**loads, "inertia": other.wrench_stroke[side]["inertia"]}
+    return loads
 
 
 def simulate_fluids(
@@ -296,7 +318,7 @@ def simulate_fluids(
         k = static_prefix_samples(traj, static_prefix, wing, cfg)
         factor = aero_density / static_prefix.aero_density
         prefix = {
-            side: (k, _scaled_prefix(static_prefix.aero_hydro[side], k, factor), static_prefix.alpha_rad[side])
+            side: (k, _prefix_loads(static_prefix, side, k, factor), static_prefix.alpha_rad[side])
             for side in sides
             if side in static_prefix.aero_hydro
         }
@@ -312,7 +334,7 @@ def simulate_fluids(
         strips = wing.strips(cfg.n_strips) if quadrature is None else quadrature
         mp = mass_properties(wing, strips)
         aero = {side: strip_aero_per_unit_density(traj, wing, cfg, side, strips, prefix.get(side)) for side in sides}
-        inertia = {side: inertia_wrench(traj, side, mp) for side in sides} if "inertia" in on else {}
+        inertia = {side: _strip_inertia(traj, side, mp, prefix.get(side)) for side in sides} if "inertia" in on else {}
         blocks = {}
     # The weight and the inertia do not depend on the fluid: computed once per wing; the
     # buoyancy is −ρ/ρ_wing of the weight (rig.body_loads.buoyancy_wrench).
