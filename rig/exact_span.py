@@ -32,7 +32,6 @@ scaling so fails there.
 
 from __future__ import annotations
 
-from dataclasses import replace
 from functools import lru_cache
 
 import numpy as np
