@@ -59,14 +59,13 @@ def added_mass_sums_from_moments(moments, x0_hat: float, rho: float) -> tuple[fl
     )
 
 
-def added_mass_wrench(bm: BladeMotion, rho: float, sums: tuple[float, ...] | None = None, out: np.ndarray | None = None) -> np.ndarray:
+def added_mass_wrench(bm: BladeMotion, rho: float, sums: tuple[float, ...] | None = None) -> np.ndarray:
     """(T,6) added-mass wrench in W about the origin [N, N·m].
 
     Every strip term is linear in the strip's radius and chordwise offset, so the sum over
     strips reduces to six moments of the added mass (``S_0 = Σ m_a``, ``S_r = Σ m_a r``, …) and
     costs (T,) operations only. ``sums``: those moments (:func:`added_mass_sums`, the default,
     over ``bm``'s strips; or :func:`added_mass_sums_from_moments`, exact over the span).
-    ``out``: a (T,6) array to write into (e.g. the transposed row of a (6, T) block).
     """
     V, A, w, wd = bm.v_origin, bm.a_origin, bm.omega, bm.omega_dot
     S0, Sr, Sd, Srr, Srd, Sdd, I_sum = added_mass_sums(bm, rho) if sums is None else sums
@@ -77,8 +76,7 @@ def added_mass_wrench(bm: BladeMotion, rho: float, sums: tuple[float, ...] | Non
     Q = A_n * S0 + wd[:, 0] * Sr - wd[:, 1] * Sd  # Σ m_a v̇_n
     P_r = Vz * Sr + wx * Srr - wy * Srd  # Σ m_a r v_n
     P_d = Vz * Sd + wx * Srd - wy * Sdd  # Σ m_a d v_n
-    if out is None:
-        out = empty_columns((wx.shape[0], 6))
+    out = empty_columns((wx.shape[0], 6))
     out[:, 0] = -wy * P
     out[:, 1] = wx * P
     out[:, 2] = -Q

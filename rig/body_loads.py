@@ -100,14 +100,13 @@ def _times(J, v) -> np.ndarray:
     return (J @ v.T).T
 
 
-def inertia_wrench_wing(omega_wing, omega_dot_wing, accel_origin_wing, mp: MassProperties, out: np.ndarray | None = None) -> np.ndarray:
+def inertia_wrench_wing(omega_wing, omega_dot_wing, accel_origin_wing, mp: MassProperties) -> np.ndarray:
     """(T,6) d'Alembert load of the wing's own acceleration about the S origin, in W.
 
     ``F = −(m a_O + ω̇ × s + ω × (ω × s))``, ``τ = −(s × a_O + J ω̇ + ω × J ω)`` with the
     first moment ``s`` and the inertia ``J`` about O, which are constant in W, and ``ω``, ``ω̇``,
     ``a_O`` (T,3) the wing's angular velocity relative to the lab, its lab derivative and the
     origin's lab acceleration, all in W components (``rig.blade.BladeMotion`` has them).
-    ``out``: a (T,6) array to write into.
     """
     s, J = mp.first_moment_wing, mp.inertia_wing
     w, wd = omega_wing, omega_dot_wing
@@ -118,8 +117,7 @@ def inertia_wrench_wing(omega_wing, omega_dot_wing, accel_origin_wing, mp: MassP
     if np.any(accel_origin_wing):  # zero whenever the plane does not translate
         F += mp.mass_kg * accel_origin_wing
         tau += cross(s, accel_origin_wing)
-    if out is None:  # −(F, τ), negated into place (no concatenate)
-        out = empty_columns(F.shape[:-1] + (6,))
+    out = empty_columns(F.shape[:-1] + (6,))  # −(F, τ), negated into place (no concatenate)
     np.negative(F, out=out[..., :3])
     np.negative(tau, out=out[..., 3:])
     return out
