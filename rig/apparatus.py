@@ -94,7 +94,8 @@ def _outline_reach(wing: Wing) -> float:
 @lru_cache(maxsize=16)
 def _outline_box(wing: Wing) -> tuple[float, float, float, float]:
     """(x_min, x_max, y_min, y_max) [m] of the in-plane outline (:func:`_outline_wing`), once per wing."""
-    (x_min, y_min), (x_max, y_max) = _outline_wing(wing).min(axis=0), _outline_wing(wing).max(axis=0)
+    outline = _outline_wing(wing)
+    (x_min, y_min), (x_max, y_max) = outline.min(axis=0), outline.max(axis=0)
     return float(x_min), float(x_max), float(y_min), float(y_max)
 
 

@@ -234,8 +234,9 @@ def strip_aero_per_unit_density(traj: Trajectory, wing: Wing, cfg: RigConfig, si
 def _strip_inertia(traj: Trajectory, side: str, mp, prefix=None) -> np.ndarray:
     """(T,6) the wing's inertial load in S (``rig.body_loads.inertia_wrench``) for the strip
     model, its known first samples copied from ``prefix = (k, wrenches, alpha)`` as the exact
-    path does (:func:`static_prefix_samples`)."""
-    if prefix is None or "inertia" not in prefix[1]:
+    path does (:func:`static_prefix_samples`; a prefix of a run with the same configuration,
+    so it has the inertia whenever this run computes it)."""
+    if prefix is None:
         return inertia_wrench(traj, side, mp)
     k, known, _ = prefix
     out = np.empty((traj.t_s.size, 6))
