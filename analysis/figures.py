@@ -32,8 +32,8 @@ the same sweep gives the same files.
 from __future__ import annotations
 
 import math
-import multiprocessing
 import os
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -302,26 +302,34 @@ def ablation_figure(result: FitResult) -> Figure | None:
     return fig
 
 
-def _draw(result: FitResult, sweep: Sweep, d: Path, job: tuple[str, str | None], formats) -> list[Path]:
+def draw_job(result: FitResult, sweep: Sweep | None, d: Path, job: tuple[str, str | None], formats) -> list[Path]:
+    """Draw one figure of :func:`plan_figures`' ``job`` into ``d``; returns its files (none when
+    the sweep has nothing for it). ``sweep`` is read only by the time courses."""
     kind, axis = job
-    if kind == "timecourse":
-        fig, stem = time_course_figure(result, sweep, axis), f"fct_timecourse_{axis}"
-    elif kind == "fit":
-        fig, stem = fit_figure(result, axis), f"fct_fit_{axis}"
-    elif kind == "fcf":
-        fig, stem = fcf_figure(result), "fcf_fit"
-    else:
-        fig, stem = ablation_figure(result), "ablation"
-    return [] if fig is None else save_figure(fig, d, stem, formats=formats)
+    with warnings.catch_warnings():
+        # A sweep about one axis family leaves the other panels empty; matplotlib then warns that
+        # it cannot lay them out, a line on stderr that is no news (the figure is drawn).
+        warnings.filterwarnings("ignore", message="constrained_layout not applied", category=UserWarning)
+        if kind == "timecourse":
+            fig, stem = time_course_figure(result, sweep, axis), f"fct_timecourse_{axis}"
+        elif kind == "fit":
+            fig, stem = fit_figure(result, axis), f"fct_fit_{axis}"
+        elif kind == "fcf":
+            fig, stem = fcf_figure(result), "fcf_fit"
+        else:
+            fig, stem = ablation_figure(result), "ablation"
+        return [] if fig is None else save_figure(fig, d, stem, formats=formats)
 
 
-#: In a forked drawing worker: what it draws from (set by the parent before the fork).
-_SHARED: tuple | None = None
-
-
-def _draw_shared(job) -> list[Path]:
-    result, sweep, d, formats = _SHARED
-    return _draw(result, sweep, d, job, formats)
+def plan_figures(result: FitResult, directory: str | os.PathLike, formats) -> tuple[Path, list, list[int]]:
+    """The output directory (created), the figures' jobs in the order their files are listed,
+    and the order to draw them in: the costliest first (time courses, then fits), so that
+    parallel workers finish together."""
+    d = make_output_dir(directory, "--figures")
+    check_formats(formats)
+    jobs = figure_jobs(result)
+    order = sorted(range(len(jobs)), key=lambda i: ("timecourse", "fit", "fcf", "ablation").index(jobs[i][0]))
+    return d, jobs, order
 
 
 def write_figures(result: FitResult, sweep: Sweep, directory: str | os.PathLike, formats=DEFAULT_FORMATS, workers: int | None = None) -> list[Path]:
@@ -329,24 +337,14 @@ def write_figures(result: FitResult, sweep: Sweep, directory: str | os.PathLike,
     :data:`FORMATS`; default PNG); returns the files written, in a fixed order.
 
     ``workers``: processes drawing the figures (default: the CPU count, at most 4; 1 draws in
-    this process). Matplotlib's drawing and layout are single-threaded Python, ~0.2–0.5 s a
-    figure, so forked workers (Linux; elsewhere one process) share the figures out; each
-    figure's files depend on nothing but the fit, so they are the same whichever draws them.
+    this process; ``analysis.figure_workers``). Matplotlib's drawing and layout are
+    single-threaded Python, 0.3–0.8 s a figure, so forked workers (Linux; elsewhere one
+    process) share the figures out; each figure's files depend on nothing but the fit, so they
+    are the same whichever draws them. ``robowing fit`` starts the workers before the fit.
     """
-    global _SHARED
-    d = make_output_dir(directory, "--figures")
+    from robowing.analysis.figure_workers import FigureWorkers
+
     formats = check_formats(formats)
-    jobs = figure_jobs(result)
-    n = min(len(jobs), workers if workers is not None else min(4, os.cpu_count() or 1))
-    if n <= 1 or "fork" not in multiprocessing.get_all_start_methods():
-        return [p for job in jobs for p in _draw(result, sweep, d, job, formats)]
-    # The costliest first (time courses, then fits), so the workers finish together.
-    order = sorted(range(len(jobs)), key=lambda i: ("timecourse", "fit", "fcf", "ablation").index(jobs[i][0]))
-    _SHARED = (result, sweep, d, formats)
-    try:
-        with multiprocessing.get_context("fork").Pool(n) as pool:
-            drawn = pool.map(_draw_shared, [jobs[i] for i in order], chunksize=1)
-    finally:
-        _SHARED = None
-    by_job = dict(zip(order, drawn))
-    return [p for i in range(len(jobs)) for p in by_job[i]]
+    make_output_dir(directory, "--figures")  # refused before a worker starts
+    with FigureWorkers(workers) as pool:
+        return pool.write(result, sweep, directory, formats)

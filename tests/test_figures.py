@@ -53,6 +53,37 @@ def test_png_by_default_and_the_same_files_from_one_process_or_several(ci_sweep_
         write_figures(result, sweep, tmp_path / "bad", formats=("jpeg",))
 
 
+def test_workers_forked_before_the_fit_draw_the_same_files_and_end_when_not_used(ci_sweep_fit, tmp_path):
+    from robowing.analysis.figure_workers import FigureWorkers
+
+    result, sweep = ci_sweep_fit
+    serial = write_figures(result, sweep, tmp_path / "one", workers=1)
+    with FigureWorkers(2) as early:  # as `robowing fit --figures` starts them, before the fit
+        files = early.write(result, sweep, tmp_path / "early", ("png",))
+    assert [p.name for p in files] == [p.name for p in serial]
+    for a, b in zip(serial, files):
+        assert a.read_bytes() == b.read_bytes(), a.name
+    unused = FigureWorkers(2)  # the fit failed: nothing to draw, the process ends at once
+    proc = unused._proc
+    unused.close()
+    assert proc is None or not proc.is_alive()
+
+
+def test_a_drawing_error_reaches_the_caller_as_its_own_line(ci_sweep_fit, tmp_path, monkeypatch):
+    from robowing.analysis import figure_workers
+    from robowing.experiments.output_files import OutputError
+
+    result, sweep = ci_sweep_fit
+
+    def full_disk(*args, **kwargs):
+        raise OutputError("--figures: no space left on the device")
+
+    monkeypatch.setattr("robowing.analysis.figures.save_figure", full_disk)  # inherited by the fork
+    with figure_workers.FigureWorkers(2) as w, pytest.raises(OutputError, match="no space left") as exc:
+        w.write(result, sweep, tmp_path / "full", ("png",))
+    assert "\n" not in str(exc.value)
+
+
 def test_fit_figures_label_their_axes_with_units(ci_sweep_fit):
     result, _ = ci_sweep_fit
     fig = fit_figure(result, "yaw")

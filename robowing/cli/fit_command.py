@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import json
 import os
-import warnings
+import contextlib
 from pathlib import Path
 
 from robowing.cli.names import ROTATION_AXES, TRANSLATION_AXES
@@ -99,7 +99,13 @@ def run(args) -> int:
         raise InputError(f"--figure-formats = {args.figure_formats!r}: must be png, svg or png,svg")
     if args.figures is not None:
         check_output_dir(args.figures, "--figures")
-    with Stages("fit", not args.quiet) as say:
+    with contextlib.ExitStack() as stack:
+        if args.figures is not None:
+            from robowing.analysis.figure_workers import FigureWorkers
+
+            # Forked now: the workers import matplotlib and load its fonts while this process fits.
+            workers = stack.enter_context(FigureWorkers())
+        say = stack.enter_context(Stages("fit", not args.quiet))
         fitted = fit(args.sweep, ablation=args.ablation, progress=say)
         result, sweep = fitted.result, fitted.sweep
         say.close()  # the table below is printed: no stage line after it
@@ -107,15 +113,8 @@ def run(args) -> int:
         if args.json is not None:
             print(f"wrote {write_json(args.json, result.report)}")
         if args.figures is not None:
-            from robowing.analysis.figures import write_figures  # matplotlib only when figures are asked for
-
             say(f"drawing the figures into {args.figures}")
-            with warnings.catch_warnings():
-                # A sweep about one axis family leaves the other panels empty; matplotlib then warns
-                # that it cannot lay them out, a line on stderr that is no news (the figures are drawn;
-                # the drawing workers, forked in here, inherit the filter).
-                warnings.filterwarnings("ignore", message="constrained_layout not applied", category=UserWarning)
-                files = write_figures(result, sweep, args.figures, formats=formats)
+            files = workers.write(result, sweep, args.figures, formats)
             say.close()
             print(f"wrote {len(files)} figure files into {args.figures}")
     return 0
