@@ -306,3 +306,29 @@ def test_designing_the_latency_in_keeps_the_delay_free_multipliers_plus_zeros(fl
     mu1 = np.sort(np.abs(np.linalg.eigvals(closed_loop_matrix(Jx, Ju, d1))))
     np.testing.assert_allclose(mu1[-8:], mu0, atol=1e-6)
     assert np.all(mu1[:-8] < 1e-4)
+
+
+@pytest.mark.parametrize(
+    "cli, api, named",
+    [
+        (["--wingbeats", "0"], {"wingbeats": 0}, ("--wingbeats = 0", "wingbeats = 0")),
+        (["--steps", "5000"], {"steps": 5000}, ("--steps = 5000", "steps = 5000")),
+        (["--latency-wingbeats", "9"], {"latency_wingbeats": 9}, ("--latency-wingbeats = 9", "latency_wingbeats = 9")),
+        (["--ensemble", "0"], {"ensemble": 0}, ("--ensemble = 0", "ensemble = 0")),
+        (["--reach"], {"reach": True}, ("--reach: needs --control lqr", "reach: needs control lqr")),
+    ],
+)
+def test_the_command_and_the_api_refuse_the_same_flights_each_in_its_own_spelling(capsys, cli, api, named):
+    """One validator (``api.flights.check_flight_options``) serves ``robowing flight``, which runs
+    it before its cost estimate, and ``robowing.fly``: the same values refused, one line each."""
+    import robowing
+    from robowing.cli import main
+
+    assert main(["flight", *cli]) == 2
+    err = capsys.readouterr().err.strip()
+    assert named[0] in err and "\n" not in err
+    with pytest.raises(InputError) as exc:
+        robowing.fly(**api)
+    assert str(exc.value).startswith(named[1]) and "\n" not in str(exc.value)
+    assert main(["flight", "--wingbeats", "10000000", "--yes"]) == 2  # the range, before any estimate
+    assert "--wingbeats = 10000000: allowed range" in capsys.readouterr().err

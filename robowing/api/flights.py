@@ -116,6 +116,23 @@ def _perturbation(perturb) -> np.ndarray | None:
     return dx
 
 
+def check_flight_options(*, wingbeats, steps, control="none", latency_wingbeats=1, reach=False, ensemble=None, perturb_spread=None, spell=lambda name: name) -> None:
+    """The flight's counts and the options that need another, refused with one line naming
+    each as ``spell`` gives it (``robowing flight``: ``--wingbeats``; Python: ``wingbeats``).
+    The command calls it before its cost estimate, :func:`fly` before the flight."""
+    from robowing.kinematics.config import InputError
+
+    for name, value, low, high in (("wingbeats", wingbeats, 1, 100000), ("steps", steps, 8, 4096), ("latency_wingbeats", latency_wingbeats, 0, 8), ("ensemble", ensemble, 1, 100000)):
+        if name == "ensemble" and value is None:
+            continue
+        if not isinstance(value, (int, np.integer)) or isinstance(value, bool) or not low <= value <= high:
+            raise InputError(f"{spell(name)} = {value!r}: allowed range is [{low}, {high}], a whole number")
+    if reach and control != "lqr":
+        raise InputError(f"{spell('reach')}: needs {spell('control')} lqr (the region of attraction of the closed loop)")
+    if perturb_spread is not None and ensemble is None:
+        raise InputError(f"{spell('perturb_spread')}: needs {spell('ensemble')} N")
+
+
 def fly(
     species: str | os.PathLike = "drosophila",
     *,
@@ -165,22 +182,12 @@ def fly(
         ``dickinson1999`` skips the virtual rig, which plays the rig's configuration.
     progress : stage lines on stderr (True), a callable taking each line, or False.
     """
-    from robowing.kinematics.config import InputError, require_choice
+    from robowing.kinematics.config import require_choice
 
-    for name, value, low, high in (("wingbeats", wingbeats, 1, 100000), ("steps", steps, 8, 4096)):
-        if not isinstance(value, (int, np.integer)) or isinstance(value, bool) or not low <= value <= high:
-            raise InputError(f"{name} = {value!r}: must be a whole number in [{low}, {high}]")
+    check_flight_options(wingbeats=wingbeats, steps=steps, control=control, latency_wingbeats=latency_wingbeats, reach=reach, ensemble=ensemble, perturb_spread=perturb_spread)
     require_choice("lift_control", lift_control, tuple(LIFT_CONTROLS))
     require_choice("control", control, ("none", "lqr"))
     require_choice("design", design, ("map", "averaged"))
-    if not isinstance(latency_wingbeats, (int, np.integer)) or not 0 <= latency_wingbeats <= 8:
-        raise InputError(f"latency_wingbeats = {latency_wingbeats!r}: allowed range is [0, 8]")
-    if reach and control != "lqr":
-        raise InputError("reach: needs control='lqr' (the region of attraction of the closed loop)")
-    if ensemble is not None and not 1 <= ensemble <= 100000:
-        raise InputError(f"ensemble = {ensemble}: allowed range is [1, 100000]")
-    if perturb_spread is not None and ensemble is None:
-        raise InputError("perturb_spread: needs ensemble = N")
     dx = _perturbation(perturb)
     spread = None
     if perturb_spread is not None:

@@ -52,15 +52,16 @@ def add_parser(sub) -> None:
 
 
 def run(args) -> int:
-    from robowing.api.flights import fly
+    from robowing.api.flights import check_flight_options, fly
     from robowing.experiments.output_files import check_output_dir, check_output_file
     from robowing.flight.report import format_report
     from robowing.flight.simulate import parse_perturbation
 
-    if args.wingbeats < 1 or args.wingbeats > 100000:
-        raise InputError(f"--wingbeats = {args.wingbeats}: allowed range is [1, 100000]")
-    if args.steps < 8 or args.steps > 4096:
-        raise InputError(f"--steps = {args.steps}: allowed range is [8, 4096]")
+    # Before the cost estimate, which takes these counts: a huge --wingbeats gets its range, not --yes.
+    check_flight_options(
+        wingbeats=args.wingbeats, steps=args.steps, control=args.control, latency_wingbeats=args.latency_wingbeats, reach=args.reach,
+        ensemble=args.ensemble, perturb_spread=args.perturb_spread, spell=lambda name: "--" + name.replace("_", "-"),
+    )  # fmt: skip
     # Every output checked before the flight is flown (experiments.output_files).
     for opt, val, suffix in (("--out", args.out, ".mcap"), ("--save", args.save, ".rrd")):
         if val is not None:
@@ -69,14 +70,6 @@ def run(args) -> int:
         raise InputError(f"--out {args.out}: exists (not overwritten; remove it or pass --force)")
     if args.figures:
         check_output_dir(args.figures, "--figures")
-    if args.latency_wingbeats < 0 or args.latency_wingbeats > 8:
-        raise InputError(f"--latency-wingbeats = {args.latency_wingbeats}: allowed range is [0, 8]")
-    if args.reach and args.control != "lqr":
-        raise InputError("--reach: needs --control lqr (the region of attraction of the closed loop)")
-    if args.ensemble is not None and not 1 <= args.ensemble <= 100000:
-        raise InputError(f"--ensemble = {args.ensemble}: allowed range is [1, 100000]")
-    if args.perturb_spread is not None and args.ensemble is None:
-        raise InputError("--perturb-spread: needs --ensemble N")
     dx = parse_perturbation(args.perturb) if args.perturb else None
     _check_cost(args)
     with Stages("flight", not args.quiet) as say:
