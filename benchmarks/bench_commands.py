@@ -21,8 +21,9 @@ shared machine. The base's interpreter is ``--base-python PY`` (its own venv, th
 comparison: ``python -m venv V && V/bin/pip install -e DIR``), else this interpreter. Every
 checkout runs with ``PYTHONPATH=<its root>`` (``robowing/__init__.py`` maps a checkout's
 folders when imported from it), so its own code runs whatever the interpreter has installed. Each
-measurement records the 1-minute load average when it starts and the largest resident set of
-its process tree (``ru_maxrss`` from ``wait4``: the largest single process, workers included).
+measurement records the 1-minute load average when it starts, the CPU time of the process and
+the workers it waited for (``ru_utime + ru_stime``), and the largest resident set of its process
+tree (``ru_maxrss`` from ``wait4``: the largest single process, workers included).
 
     python benchmarks/bench_commands.py --json
     python benchmarks/bench_commands.py --quick
@@ -90,13 +91,17 @@ class Checkout:
         proc.returncode = os.waitstatus_to_exitcode(status)
         if proc.returncode != 0:
             raise SystemExit(f"bench_commands: {self.name}: robowing {' '.join(argv)} failed ({proc.returncode}): {stderr.strip()[-500:]}")
-        return {"wall_s": round(wall, 3), "load_1min": round(load_1min, 2), "peak_rss_MB": round(usage.ru_maxrss * 1024 / 1e6, 1)}
+        # CPU of the process and the workers it waited for: what the command costs whatever else
+        # runs on the machine (the wall time is what a user waits; it moves with the load).
+        cpu = usage.ru_utime + usage.ru_stime
+        return {"wall_s": round(wall, 3), "cpu_s": round(cpu, 3), "load_1min": round(load_1min, 2), "peak_rss_MB": round(usage.ru_maxrss * 1024 / 1e6, 1)}
 
 
 def _summary(samples: list[dict]) -> dict:
     return {
         "median_s": round(statistics.median(s["wall_s"] for s in samples), 3),
         "wall_s": [s["wall_s"] for s in samples],
+        "median_cpu_s": round(statistics.median(s["cpu_s"] for s in samples), 3),
         "load_1min": [s["load_1min"] for s in samples],
         "peak_rss_MB": max(s["peak_rss_MB"] for s in samples),
     }
