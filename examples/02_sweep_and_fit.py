@@ -24,5 +24,5 @@ with tempfile.TemporaryDirectory() as tmp:
     # The stroke averages behind the fits, one row per run (the JSON report's "runs").
     runs = fit.report["runs"]
     print(f"first run: {runs[0]['run_id']}, measured torque {runs[0]['torque_measured_Nmm']} N·mm")
-    # fit.write_figures(directory) draws the paper's Figs 4-9 (PNG and SVG; ~10 s more);
+    # fit.write_figures(directory) draws the paper's Figs 4-9 (PNG; formats=("png", "svg") for both; a few s);
     # fit.write_json(path) writes the report `robowing fit --json` writes.
