@@ -52,11 +52,15 @@ from robowing.kinematics.trajectory import SIDES
 
 __all__ = ["FusedTables", "fused_tables", "fused_rhs", "fused_aero_wrench", "QUAD_PAIRS"]
 
-#: The 28 products ``z_a z_b`` (a ≤ b) of ``z = [1, V, ω]`` the quadratic tables act on.
+#: The products ``z_a z_b`` (a ≤ b) of ``z = [1, V, ω]`` a quadratic form is reduced to (the
+#: tables hold them on the 49 products ``z_a z_b``, the lower triangle zero: one outer product).
 QUAD_PAIRS = np.triu_indices(7)
 _IU, _JU = QUAD_PAIRS
 
-# R_BE of a unit quaternion (w, x, y, z) as I + Σ T[ab] q_a q_b (kinematics.frames.quat_to_matrix).
+# R_BE of a quaternion q (w, x, y, z) (kinematics.frames.quat_to_matrix, which normalises it):
+# R = I + Σ T[ab] q_a q_b / |q|². On the products q_a q_b y_c, y = [1, V], one matrix product gives
+# R_BE's third row less e_z (columns 0–2; gravity's direction in B), |q|² (column 3) and R_BE V
+# less V (columns 4–6; the velocity of O in E), each of the first and last over |q|².
 _W, _X, _Y, _Z = range(4)
 _TQ = np.zeros((16, 9))
 for (a, b, row, sgn) in (
@@ -65,7 +69,13 @@ for (a, b, row, sgn) in (
     (_X, _Z, 6, 2), (_W, _Y, 6, -2), (_Y, _Z, 7, 2), (_W, _X, 7, 2), (_X, _X, 8, -2), (_Y, _Y, 8, -2),
 ):  # fmt: skip
     _TQ[4 * a + b, row] += sgn
-_I9 = np.eye(3).reshape(9)
+_TQY = np.zeros((16, 4, 7))
+_TQY[:, 0, 0:3] = _TQ[:, 6:9]
+_TQY[[0, 5, 10, 15], 0, 3] = 1.0
+for i in range(3):
+    for c in range(3):
+        _TQY[:, 1 + c, 4 + i] = _TQ[:, 3 * i + c]
+_TQY = _TQY.reshape(64, 7)
 # q̇ = ½ q ⊗ (0, ω): the quaternion rate of FlightModel.rhs_reference, on the products q_a ω_b.
 _TQD = np.zeros((12, 4))
 for (a, b, row, sgn) in (
@@ -101,13 +111,18 @@ class FusedTables:
     G: np.ndarray | None
     Q: np.ndarray | None
     Gg: np.ndarray | None
+    T: np.ndarray
+    n_features: int
     r: np.ndarray
     r_sums: np.ndarray
     k_tr: np.ndarray
     rot_le: np.ndarray
     rot_te: np.ndarray
-    x0_chord: np.ndarray
-    chord: np.ndarray
+    x0_half_chord: np.ndarray
+    cop_const_chord: np.ndarray
+    cop_slope_chord: np.ndarray
+    cs: object
+    coefficients: object
 
 
 def _sources(model) -> tuple:
@@ -120,15 +135,19 @@ def _key(model) -> tuple:
 
 def fused_tables(model, kind: str) -> FusedTables:
     """The model's :class:`FusedTables` of ``kind`` ("rhs" or "aero"), built on first use and
-    rebuilt when anything they read has changed."""
+    rebuilt when anything they read has changed (a copy of the model builds its own)."""
     owner, cache = model.__dict__.get("_fused_cache", (None, None))
     if owner != id(model):  # none yet, or a copy's (copy.copy shares the dict)
         cache = {}
         model._fused_cache = (id(model), cache)
     t = cache.get(kind)
+    if t is not None:
+        src = t.sources
+        # the fields a model's users replace (stacked_model copies; the induced-flow search
+        # changes components and velocity) are checked on every call; all on a rebuild
+        if src[0] is model._R and src[3] is model.mass_matrix_inv and src[4] is model.wake_flow and t.key == _key(model):
+            return t
     src = _sources(model)
-    if t is not None and t.key == _key(model) and len(t.sources) == len(src) and all(a is b for a, b in zip(t.sources, src)):
-        return t
     t = _build(model, kind, src)
     cache[kind] = t
     return t
@@ -157,6 +176,19 @@ def _build(model, kind: str, src: tuple) -> FusedTables:
     chord, width = np.asarray(strips.chord_m, float), np.asarray(strips.width_m, float)
     x0 = model.x0_hat
     flows = _flow_plan(model)
+    # Per side, the affine forms (P,3,7) of the hinge velocity and the wing rate in W:
+    # v_W,i = c_i·(V + ω × r_b) = c_i·V + ω·(r_b × c_i), ω_W,i = c_i·(ω + ω_W/B), c_i = R e_i.
+    lv_all, lw_all = [], []
+    for s in range(2):
+        Rt = np.swapaxes(model._R[s], 1, 2)  # Rt[p, i] = c_i
+        lv = np.zeros((P, 3, 7))
+        lv[:, :, 1:4] = Rt
+        lv[:, :, 4:7] = np.cross(r_b, Rt)
+        lw = np.zeros((P, 3, 7))
+        lw[:, :, 0] = np.einsum("pik,pk->pi", Rt, model._w[s])
+        lw[:, :, 4:7] = Rt
+        lv_all.append(lv)
+        lw_all.append(lw)
     L = G = None
     if flows:
         nf = len(flows)
@@ -166,10 +198,9 @@ def _build(model, kind: str, src: tuple) -> FusedTables:
         G = np.zeros((P, 12, 6))
         n_B = model._stroke_normal_B
         for s, side in enumerate(SIDES):
-            R, wr = model._R[s], model._w[s]  # (P,3,3) R_wing_to_body, (P,3) ω_W/B in B
-            c = [R[:, :, i] for i in range(3)]  # the wing's axes in B
-            lv = [np.concatenate([np.zeros((P, 1)), ci, np.cross(r_b, ci)], axis=1) for ci in c]  # v_W,i = lv_i·z
-            lw = [np.concatenate([np.einsum("pi,pi->p", ci, wr)[:, None], np.zeros((P, 3)), ci], axis=1) for ci in c]  # ω_W,i
+            c = [model._R[s][:, :, i] for i in range(3)]  # the wing's axes in B
+            lv, lw = lv_all[s], lw_all[s]
+            lv, lw = [lv[:, i] for i in range(3)], [lw[:, i] for i in range(3)]
             for f, (induced, wake, _, _) in enumerate(flows):
                 a_c, b_c, a_m, b_m = lv[0].copy(), -lw[2], -lv[2], -lw[0].copy()
                 if induced:  # the uniform downwash v_i n_B, seen in W: u − A
@@ -194,25 +225,30 @@ def _build(model, kind: str, src: tuple) -> FusedTables:
             G[:, g(1, 0), :3], G[:, g(1, 0), 3:] = c[2], np.cross(r_b, c[2])
             G[:, g(1, 1), 3:] = c[0]
             G[:, g(2, 0), 3:] = -c[1]
-    quad_comps = tuple(x for x in model.components if x == "added_mass")
+    Qam, Qin = _quadratic_loads(model, P, lv_all, lw_all, model.components)
     Gg = None
     if kind == "rhs":
         MinvT = np.swapaxes(model.mass_matrix_inv, 1, 2)
         if G is not None:
             G = G @ MinvT
-        Q = _polarise(model, P, lambda j, V, w: _reference_acc(model, j, V, w, quad_comps))
+        Q = _compress(((Qin if Qam is None else Qin + Qam).reshape(P, 49, 6) @ MinvT).reshape(P, 7, 7, 6))
         if model.g_m_s2 != 0.0:
             Gg = np.zeros((P, 3, 6))
             Gg[:, :, :3] = model.mass_kg * np.eye(3)
             Gg[:, :, 3:] = np.swapaxes(_skew(model.S), 1, 2)  # S × g_B = [S]× g_B
             Gg = model.g_m_s2 * (Gg @ MinvT)
     else:
-        Q = _polarise(model, P, lambda j, V, w: model.aero_wrench_reference(j, V, w, components=quad_comps, wake=False)) if quad_comps else None
+        Q = None if Qam is None else _compress(Qam)
+    Q = np.zeros((P, 49, 6)) if Q is None else Q
+    if Gg is not None:
+        Q[:, 0] += Gg[:, 2]  # R_BE's third row is e_z + (what the features hold)
+    T = np.concatenate([x for x in (Q, G, Gg) if x is not None], axis=1)
     c_rot = model.c_rot
     from robowing.rig.rotational import trailing_edge_rotational_coefficient
 
     c_te = trailing_edge_rotational_coefficient(c_rot, x0)
     rho = model.rho
+    slope = (model.wing.cop_chord_fraction_at_90deg - model.wing.cop_chord_fraction_at_0deg) / (np.pi / 2)
     return FusedTables(
         kind=kind,
         key=_key(model),
@@ -222,13 +258,19 @@ def _build(model, kind: str, src: tuple) -> FusedTables:
         G=G,
         Q=Q,
         Gg=Gg,
+        T=T,
+        n_features=T.shape[1],
         r=r,
         r_sums=np.stack([np.ones_like(r), r], axis=1),
         k_tr=(0.5 * rho) * (chord * width),
         rot_le=np.broadcast_to((c_rot * rho) * (chord**2 * width), r.shape).copy(),
         rot_te=np.broadcast_to((c_te * rho) * (chord**2 * width), r.shape).copy(),
-        x0_chord=np.broadcast_to(x0, r.shape).astype(float),
-        chord=chord,
+        # Wing.cop_chord_fraction: ξ = ½ + sign(off) ((ξ0 − ½ + k π/2) − k |off|), k = (ξ90 − ξ0)/(π/2)
+        x0_half_chord=(np.broadcast_to(x0, r.shape) - 0.5) * chord,
+        cop_const_chord=(model.wing.cop_chord_fraction_at_0deg - 0.5 + slope * np.pi / 2) * chord,
+        cop_slope_chord=slope * chord,
+        cs=model.cs,
+        coefficients=_folded_coefficients(model.cs),
     )
 
 
@@ -240,147 +282,251 @@ def _skew(v) -> np.ndarray:
     return out
 
 
-def _reference_acc(model, j, V, w, comps) -> np.ndarray:
-    """(K,6) [V̇, ω̇] of ``rhs_reference`` without gravity and with only ``comps``."""
-    K = V.shape[0]
-    X = np.zeros((K, 13))
-    X[:, 3] = 1.0
-    X[:, 7:10], X[:, 10:13] = V, w
-    return model.rhs_reference(j, X, components=comps, gravity=False, wake=False)[:, 7:13]
+_EPS = np.zeros((3, 3, 3))
+_EPS[0, 1, 2] = _EPS[1, 2, 0] = _EPS[2, 0, 1] = 1.0
+_EPS[0, 2, 1] = _EPS[2, 1, 0] = _EPS[1, 0, 2] = -1.0
 
 
-def _polarise(model, P: int, f, chunk: int = 2048) -> np.ndarray:
-    """(P, 28, 6) coefficients ``c_ab`` with ``f(j, V, ω) = Σ_{a≤b} c_ab z_a z_b`` at each row j,
-    for an ``f`` that is a polynomial of degree two in ``z = [1, V, ω]``: f at ``z = e_0``,
-    ``e_0 ± s_a e_a`` and ``e_0 + s_a e_a + s_b e_b`` (s the states' scales, so that no term
-    swamps another), then exact algebra."""
-    U, n = model.reference_speed_m_s, model.freq_hz
-    s = np.array([1.0, U, U, U, 2 * np.pi * n, 2 * np.pi * n, 2 * np.pi * n])
-    pts = [np.zeros(7)]
-    for a in range(1, 7):
-        for sg in (1.0, -1.0):
-            y = np.zeros(7)
-            y[a] = sg
-            pts.append(y)
-    pairs = [(a, b) for a in range(1, 7) for b in range(a + 1, 7)]
-    for a, b in pairs:
-        y = np.zeros(7)
-        y[a] = y[b] = 1.0
-        pts.append(y)
-    Y = np.array(pts)  # (28, 7) in scaled units, column 0 unused
-    n_pts = Y.shape[0]
-    out = np.empty((P, 28, 6))
-    pos = {(a, b): k for k, (a, b) in enumerate(zip(_IU, _JU))}
-    for p0 in range(0, P, chunk):
-        rows = np.arange(p0, min(P, p0 + chunk))
-        j = np.repeat(rows, n_pts)
-        Z = np.tile(Y * s, (rows.size, 1))
-        F = f(j, Z[:, 1:4], Z[:, 4:7]).reshape(rows.size, n_pts, 6)
-        c00 = F[:, 0]
-        c0 = np.zeros((rows.size, 7, 6))
-        cd = np.zeros((rows.size, 7, 6))
-        for a in range(1, 7):
-            fp, fm = F[:, 2 * a - 1], F[:, 2 * a]
-            c0[:, a] = 0.5 * (fp - fm)
-            cd[:, a] = 0.5 * (fp + fm) - c00
-        blk = out[rows]
-        blk[:, pos[(0, 0)]] = c00
-        for a in range(1, 7):
-            blk[:, pos[(0, a)]] = c0[:, a] / s[a]
-            blk[:, pos[(a, a)]] = cd[:, a] / (s[a] * s[a])
-        for k, (a, b) in enumerate(pairs):
-            fab = F[:, 13 + k]
-            blk[:, pos[(a, b)]] = (fab - c00 - c0[:, a] - c0[:, b] - cd[:, a] - cd[:, b]) / (s[a] * s[b])
-        out[rows] = blk
+def _outer(x, y) -> np.ndarray:
+    """The quadratic form (…,7,7) of the product of two affine forms (…,7) on z."""
+    return x[..., :, None] * y[..., None, :]
+
+
+def _embed(x) -> np.ndarray:
+    """An affine form (…,7) as a quadratic one (z_0 = 1)."""
+    out = np.zeros(x.shape + (7,))
+    out[..., 0, :] = x
     return out
 
 
-def _strip_sums(t: FusedTables, lin: np.ndarray, model) -> np.ndarray:
-    """(K,12) the strip sums (:class:`FusedTables` ``G``'s rows) from the affine terms ``lin``."""
+def _quadratic_loads(model, P: int, lv, lw, comps) -> tuple[np.ndarray | None, np.ndarray]:
+    """(added mass (P,7,7,6) or None, rigid-body terms (P,7,7,6)): the quadratic forms on z of the
+    added-mass wrench (``rig.added_mass``, both wings, about O in B) and of the body equations'
+    velocity terms (``FlightModel.rhs_reference``: ``F − m ω × V − ω × (ω × S) − 2 ω × Ṡ − S̈``,
+    ``τ − S × (ω × V) − ω × J ω − 2 C ω − H``), written out term by term in the algebra of forms.
+    ``lv``, ``lw``: per side, the affine forms (P,3,7) of the wing-frame hinge velocity and wing
+    rate (:func:`_build`)."""
+    S, Sd, Sdd, J, C, H, m = model.S, model.Sd, model.Sdd, model.J, model.C, model.H, model.mass_kg
+    Qin = np.zeros((P, 7, 7, 6))
+    iV, iw = slice(1, 4), slice(4, 7)
+    Qin[:, iw, iV, :3] -= m * np.transpose(_EPS, (1, 2, 0))  # −m ω × V: ε_iab ω_a V_b
+    for i in range(3):  # −ω × (ω × S) = −ω (ω·S) + S |ω|²
+        Qin[:, 4 + i, iw, i] -= S
+        for a in range(3):
+            Qin[:, 4 + a, 4 + a, i] += S[:, i]
+    Qin[:, 0, iw, :3] -= 2.0 * np.einsum("iab,pb->pai", _EPS, Sd)  # −2 ω × Ṡ
+    Qin[:, 0, 0, :3] -= Sdd
+    for i in range(3):  # −S × (ω × V) = −ω (S·V) + V (S·ω)
+        Qin[:, 4 + i, iV, 3 + i] -= S
+        Qin[:, iw, 1 + i, 3 + i] += S
+    Qin[:, iw, iw, 3:] -= np.einsum("iab,pbc->paci", _EPS, J)  # −ω × J ω
+    Qin[:, 0, iw, 3:] -= 2.0 * np.swapaxes(C, 1, 2)  # −2 C ω
+    Qin[:, 0, 0, 3:] -= H
+    if "added_mass" not in comps:
+        return None, Qin
+    from robowing.rig.added_mass import added_mass_sums
+    from robowing.rig.blade import BladeMotion
+
+    st = model.strips
+    z3 = np.zeros((1, 3))
+    S0, Sr, Sdm, Srr, Srd, Sddm, I_a = added_mass_sums(BladeMotion(z3, z3, z3, z3, st.r_m, st.chord_m, st.width_m, model.x0_hat), model.rho)
+    r_b = model.body.hinge_body_m
+    Lh = np.zeros((3, 7))  # v_H = V + ω × r_b: (ω × r_b)_b = ε_bcd ω_c r_d
+    Lh[:, iV] = np.eye(3)
+    Lh[:, iw] = np.einsum("bcd,d->bc", _EPS, r_b)
+    global _EPS_LH
+    _EPS_LH = np.einsum("abk,bm->kam", _EPS, Lh)  # (k, a, m): Rt (p,i,k) @ it -> (p,i,a,m)
+    Qam = np.zeros((P, 7, 7, 6))
+    for s in range(2):
+        R = model._R[s]
+        Rt = np.swapaxes(R, 1, 2)  # Rt[p, i] = c_i, the wing's axis i in B
+        wd = model._wd[s]
+        vW, wW = lv[s], lw[s]
+        wdW = np.concatenate([np.einsum("pik,pk->pi", Rt, wd)[:, :, None], np.zeros((P, 3, 3)), np.cross(model._w[s][:, None, :], Rt)], axis=2)  # Rᵀ(ω̇_W/B + ω × ω_W/B)
+        aW = np.zeros((P, 3, 7, 7))  # Rᵀ (ω × v_H): c_i · (ω × v_H) = ε_abk ω_a v_H,b c_ik
+        aW[:, :, iw, :] = (Rt @ _EPS_LH.reshape(3, 21)).reshape(P, 3, 3, 7)  # (p, i, a, m)
+        wx, wy, wz = wW[:, 0], wW[:, 1], wW[:, 2]
+        Vx, Vy, Vz = vW[:, 0], vW[:, 1], vW[:, 2]
+        A_n = aW[:, 2] + _outer(Vx, wy) - _outer(Vy, wx)
+        Pf = Vz * S0 + wx * Sr - wy * Sdm
+        Pr = Vz * Sr + wx * Srr - wy * Srd
+        Pd = Vz * Sdm + wx * Srd - wy * Sddm
+        o = np.empty((P, 7, 7, 6))  # rig.added_mass.added_mass_wrench, form by form
+        o[..., 0] = -_outer(wy, Pf)
+        o[..., 1] = _outer(wx, Pf)
+        o[..., 2] = -(A_n * S0 + _embed(wdW[:, 0] * Sr - wdW[:, 1] * Sdm))
+        o[..., 3] = -(A_n * Sr + _embed(wdW[:, 0] * Srr - wdW[:, 1] * Srd)) + I_a * _outer(wy, wz)
+        o[..., 4] = (A_n * Sdm + _embed(wdW[:, 0] * Srd - wdW[:, 1] * Sddm)) - I_a * _embed(wdW[:, 1])
+        o[..., 5] = (_outer(wy, Pr) + _outer(wx, Pd)) - I_a * _outer(wy, wx)
+        ob = (o.reshape(P, 98, 3) @ Rt).reshape(P, 7, 7, 6)  # each triple rotated to B
+        Qam += ob
+        Qam[..., 3:] += _cross_const(r_b, ob[..., :3])  # about O: τ_O = τ_H + r_b × F
+    return Qam, Qin
+
+
+def _cross_const(a, b) -> np.ndarray:
+    """``a × b`` for a constant (3,) ``a`` and (…,3) ``b``."""
+    out = np.empty(b.shape)
+    out[..., 0] = a[1] * b[..., 2] - a[2] * b[..., 1]
+    out[..., 1] = a[2] * b[..., 0] - a[0] * b[..., 2]
+    out[..., 2] = a[0] * b[..., 1] - a[1] * b[..., 0]
+    return out
+
+
+def _compress(Q) -> np.ndarray:
+    """(P,49,6) on the products ``z_a z_b`` of quadratic forms (P,7,7,6): each pair a < b
+    once, on its upper entry (the lower one zero)."""
+    out = np.zeros(Q.shape)
+    out[:, _IU, _JU] = Q[:, _IU, _JU] + Q[:, _JU, _IU]
+    out[:, _IU[_IU == _JU], _IU[_IU == _JU]] *= 0.5
+    return out.reshape(Q.shape[0], 49, 6)
+
+
+def _folded_coefficients(cs):
+    """``(folded, sign) -> (C_L, C_D)`` for the coefficient sets of ``rig.coefficients`` whose fits
+    are written out here on the folded angle (``rig.coefficients._fold``), with numpy's sin and
+    cos: on the ~80 strips of a call they cost less than ``kinematics.trig.sin_cos``, which pays
+    off on long arrays (the rig's), and agree with it to a few units in the last place; None for
+    any other set (its own ``lift_drag`` is called). tests/test_flight_fused.py checks both
+    against ``lift_drag`` over all angles."""
+    from robowing.rig.coefficients import _CD_SHIFT, _CL_SHIFT, Dickinson1999, HelmboldBlasius
+
+    if type(cs) is Dickinson1999:
+
+        def dickinson(folded, sign):  # C_L = 0.225 + 1.58 sin(2.13 α − 7.20°), C_D = 1.92 − 1.55 cos(2.04 α − 9.82°)
+            cl = np.sin(2.13 * folded - _CL_SHIFT)
+            cl *= 1.58
+            cl += 0.225
+            cl *= sign
+            cd = np.cos(2.04 * folded - _CD_SHIFT)
+            cd *= -1.55
+            cd += 1.92
+            return cl, cd
+
+        return dickinson
+    if type(cs) is HelmboldBlasius:
+        a, cf = cs.lift_slope_rad, cs.friction_drag
+
+        def helmbold(folded, sign):  # C_L = a sin α cos α, C_D = a sin² α + C_f cos² α
+            sn, cn = np.sin(folded), np.cos(folded)
+            return sign * (a * sn * cn), a * sn * sn + cf * cn * cn
+
+        return helmbold
+    return None
+
+
+def _strip_sums(t: FusedTables, lin: np.ndarray, out: np.ndarray) -> None:
+    """The strip sums (:class:`FusedTables` ``G``'s rows), (K,3,2,2), into ``out``, from the
+    affine terms ``lin`` (K, M) of the flows (``rig.translational``, ``rig.rotational``)."""
     K = lin.shape[0]
     nf = len(t.flows)
     ab = lin[:, : nf * 8].reshape(K, nf, 2, 2, 2, 1)
-    u = ab[:, :, :, 0] + ab[:, :, :, 1] * t.r  # (K, nf, 2: u_c, −u_n, 2 sides, N)
+    u = ab[:, :, :, 1] * t.r
+    u += ab[:, :, :, 0]  # (K, nf, 2: u_c, −u_n, 2 sides, N)
     uc, mn = u[:, :, 0], u[:, :, 1]
-    speed = uc * uc
-    speed += mn * mn
+    sq = u * u
+    speed = np.add(sq[:, :, 0], sq[:, :, 1], out=sq[:, :, 0])
     np.sqrt(speed, out=speed)  # not np.hypot (rig.translational.strip_flow)
     alpha = np.arctan2(mn, uc)  # rig.translational.angle_of_attack: atan2(−u_n, u_c)
-    d = t.x0_chord - model.wing.cop_chord_fraction(alpha)
-    d *= t.chord  # BladeMotion.chord_offset
+    # rig.coefficients._fold and Wing.cop_chord_fraction share |π/2 − |α||.
+    off = np.abs(alpha)
+    np.subtract(0.5 * np.pi, off, out=off)
+    s_off = np.sign(off)
+    a_off = np.abs(off)
+    # d_cp = (x̂0 − ξ(α)) c with ξ = ½ + sign(off) (ξ0 − ½ + k π/2 − k |off|) (Wing.cop_chord_fraction)
+    d = t.cop_slope_chord * a_off
+    np.subtract(t.cop_const_chord, d, out=d)
+    d *= s_off
+    np.subtract(t.x0_half_chord, d, out=d)
+    if t.coefficients is not None:
+        folded = np.subtract(0.5 * np.pi, a_off, out=a_off)
+        sign = np.copysign(1.0, alpha)
+        sign *= s_off
+        cl, cd = t.coefficients(folded, sign)
+    else:
+        cl, cd = t.cs.lift_drag(alpha)
+    out[...] = 0.0
+    Fx, Fz_sum, dFz = out[:, 0], out[:, 1], out[:, 2]
     buf = np.zeros((K, 3, 2, t.r.size))
     for f, (_, _, w_tr, rot) in enumerate(t.flows):
+        U, c_u, m_u, dd = speed[:, f], uc[:, f], mn[:, f], d[:, f]
+        Fz = None
         if w_tr != 0.0:
-            cl, cd = model.cs.lift_drag(alpha[:, f])
-            k = speed[:, f] * t.k_tr
-            if w_tr < 0.0:
-                k = -k
+            k = U * (t.k_tr if w_tr > 0.0 else -t.k_tr)
             # rig.translational: F_x = k (−C_L u_n − C_D u_c), F_z = k (C_L u_c − C_D u_n)
-            buf[:, 0] += k * (cl * mn[:, f] - cd * uc[:, f])
-            Fz = k * (cl * uc[:, f] + cd * mn[:, f])
-            buf[:, 1] += Fz
-            buf[:, 2] += d[:, f] * Fz
+            fx = cl[:, f] * m_u
+            fx -= cd[:, f] * c_u
+            fx *= k
+            buf[:, 0] += fx
+            Fz = cl[:, f] * c_u
+            Fz += cd[:, f] * m_u
+            Fz *= k
         if rot:  # rig.rotational: C ρ U α̇ c² dr along z_w, C by the edge the flow meets first
-            a_dot = lin[:, nf * 8 : nf * 8 + 2, None]
-            Fz = np.where(uc[:, f] >= 0.0, t.rot_le, t.rot_te) * speed[:, f] * a_dot
+            Fr = np.where(c_u >= 0.0, t.rot_le, t.rot_te)
+            Fr *= U
+            Fr *= lin[:, nf * 8 : nf * 8 + 2, None]
+            Fz = Fr if Fz is None else np.add(Fz, Fr, out=Fz)
+        if Fz is not None:
             buf[:, 1] += Fz
-            buf[:, 2] += d[:, f] * Fz
-    return (buf @ t.r_sums).reshape(K, 12)
+            Fz *= dd
+            buf[:, 2] += Fz
+    np.matmul(buf, t.r_sums, out=out)
 
 
-def _z(X, cols=slice(7, 13)) -> np.ndarray:
-    K = X.shape[0]
+_NQ = 49
+
+
+def _features(t: FusedTables, V, w, j, scalar: bool) -> np.ndarray:
+    """(K, n_features): the products ``z_a z_b``, the strip sums, then room for the gravity's three."""
+    K = V.shape[0]
+    F = np.empty((K, t.n_features))
     z = np.empty((K, 7))
     z[:, 0] = 1.0
-    z[:, 1:] = X[:, cols]
-    return z
-
-
-def _apply(z_or_feat, table, j, scalar: bool):
-    return z_or_feat @ table[j] if scalar else np.einsum("ka,kab->kb", z_or_feat, table[j])
-
-
-def _quad(z) -> np.ndarray:
-    return z[:, _IU] * z[:, _JU]
+    z[:, 1:4] = V
+    z[:, 4:7] = w
+    np.multiply(z[:, :, None], z[:, None, :], out=F[:, :_NQ].reshape(K, 7, 7))
+    if t.L is not None:
+        lin = z @ t.L[j] if scalar else np.einsum("ka,kam->km", z, t.L[j])
+        _strip_sums(t, lin, F[:, _NQ : _NQ + 12].reshape(K, 3, 2, 2))
+    return F
 
 
 def fused_aero_wrench(model, j, V_body, omega_body) -> np.ndarray:
     """(K,6) ``FlightModel.aero_wrench_reference`` (both wings, about O in B, zero body
     acceleration) from the fused tables."""
     t = fused_tables(model, "aero")
-    V = np.atleast_2d(V_body)
-    w = np.atleast_2d(omega_body)
+    V = np.atleast_2d(np.asarray(V_body, dtype=float))
+    w = np.atleast_2d(np.asarray(omega_body, dtype=float))
     K = max(V.shape[0], w.shape[0], np.size(j))
-    z = np.empty((K, 7))
-    z[:, 0] = 1.0
-    z[:, 1:4], z[:, 4:7] = V, w
+    V, w = np.broadcast_to(V, (K, 3)), np.broadcast_to(w, (K, 3))
     scalar = np.ndim(j) == 0
-    out = np.zeros((K, 6))
-    if t.L is not None:
-        out += _apply(_strip_sums(t, _apply(z, t.L, j, scalar), model), t.G, j, scalar)
-    if t.Q is not None:
-        out += _apply(_quad(z), t.Q, j, scalar)
-    return out
+    F = _features(t, V, w, j, scalar)
+    return F @ t.T[j] if scalar else np.einsum("ka,kab->kb", F, t.T[j])
 
 
 def fused_rhs(model, j, X) -> np.ndarray:
     """(K,13) ``FlightModel.rhs_reference`` from the fused tables."""
     t = fused_tables(model, "rhs")
-    X = np.atleast_2d(X)
+    if X.ndim != 2:
+        X = np.atleast_2d(X)
     K = X.shape[0]
-    scalar = np.ndim(j) == 0
-    z = _z(X)
-    acc = _apply(_quad(z), t.Q, j, scalar)
-    if t.L is not None:
-        acc += _apply(_strip_sums(t, _apply(z, t.L, j, scalar), model), t.G, j, scalar)
+    scalar = isinstance(j, (int, np.integer))
+    V = X[:, 7:10]
+    F = _features(t, V, X[:, 10:13], j, scalar)
     q = X[:, 3:7]
-    qn = q / np.sqrt(np.einsum("ki,ki->k", q, q))[:, None]
-    R_BE = (qn[:, :, None] * qn[:, None, :]).reshape(K, 16) @ _TQ
-    R_BE += _I9
-    if t.Gg is not None:
-        acc += _apply(R_BE[:, 6:9], t.Gg, j, scalar)
+    y = np.empty((K, 4))
+    y[:, 0] = 1.0
+    y[:, 1:] = V
+    qq = q[:, :, None] * q[:, None, :]
+    o = (qq.reshape(K, 16, 1) * y[:, None, :]).reshape(K, 64) @ _TQY
+    o /= o[:, 3:4]
     out = np.empty((K, 13))
-    out[:, :3] = np.einsum("kij,kj->ki", R_BE.reshape(K, 3, 3), X[:, 7:10])
-    out[:, 3:7] = (q[:, :, None] * X[:, None, 10:13]).reshape(K, 12) @ _TQD
-    out[:, 7:] = acc
+    np.add(o[:, 4:7], V, out=out[:, :3])
+    if t.Gg is not None:
+        F[:, -3:] = o[:, :3]  # (R_BE's third row − e_z; e_z is in the tables' constant term)
+    if scalar:
+        np.matmul(F, t.T[j], out=out[:, 7:])
+    else:
+        out[:, 7:] = np.einsum("ka,kab->kb", F, t.T[j])
+    np.matmul((q[:, :, None] * X[:, None, 10:13]).reshape(K, 12), _TQD, out=out[:, 3:7])
     return out
