@@ -113,6 +113,9 @@ class FusedTables:
     Gg: np.ndarray | None
     T: np.ndarray
     n_features: int
+    tr_weights: np.ndarray | None
+    rot_flow: int | None
+    r_col: np.ndarray
     r: np.ndarray
     r_sums: np.ndarray
     k_tr: np.ndarray
@@ -194,8 +197,8 @@ def _build(model, kind: str, src: tuple) -> FusedTables:
         nf = len(flows)
         L = np.zeros((P, 7, nf * 8 + 2))
         Lv = L.reshape(P, 7, -1)
-        col = lambda f, c, t, s: ((f * 2 + c) * 2 + t) * 2 + s  # noqa: E731
-        G = np.zeros((P, 12, 6))
+        col = lambda f, c, t, s: ((f * 2 + t) * 2 + s) * 2 + c  # noqa: E731  (c: 0 −u_n, 1 u_c)
+        G = np.zeros((P, 16, 6))
         n_B = model._stroke_normal_B
         for s, side in enumerate(SIDES):
             c = [model._R[s][:, :, i] for i in range(3)]  # the wing's axes in B
@@ -214,12 +217,13 @@ def _build(model, kind: str, src: tuple) -> FusedTables:
                     b_c[:, 0] -= Bw[:, 0]
                     a_m[:, 0] += Aw[:, 2]
                     b_m[:, 0] += Bw[:, 2]
-                for cc, tt, v in ((0, 0, a_c), (0, 1, b_c), (1, 0, a_m), (1, 1, b_m)):
+                for cc, tt, v in ((1, 0, a_c), (1, 1, b_c), (0, 0, a_m), (0, 1, b_m)):
                     Lv[:, :, col(f, cc, tt, s)] = v
             Lv[:, :, nf * 8 + s] = -lw[1]  # α̇ = −ω_W,y (rig.rotational)
-            # strip sums (q, s, m) -> wrench about O in B: F_B = c0 ΣF_x + c2 ΣF_z,
-            # τ_O = c0 ΣrF_z − c1 ΣdF_z − c2 ΣrF_x + r_b × F_B
-            g = lambda q, m: (q * 2 + s) * 2 + m  # noqa: E731
+            # strip sums -> wrench about O in B: F_B = c0 ΣF_x + c2 ΣF_z,
+            # τ_O = c0 ΣrF_z − c1 ΣdF_z − c2 ΣrF_x + r_b × F_B; rows (s, q, m) for q = F_x, F_z,
+            # d F_z (and a zero pad) and m = Σ, Σ r
+            g = lambda q, m: (s * 4 + q) * 2 + m  # noqa: E731
             G[:, g(0, 0), :3], G[:, g(0, 0), 3:] = c[0], np.cross(r_b, c[0])
             G[:, g(0, 1), 3:] = -c[2]
             G[:, g(1, 0), :3], G[:, g(1, 0), 3:] = c[2], np.cross(r_b, c[2])
@@ -243,6 +247,10 @@ def _build(model, kind: str, src: tuple) -> FusedTables:
     if Gg is not None:
         Q[:, 0] += Gg[:, 2]  # R_BE's third row is e_z + (what the features hold)
     T = np.concatenate([x for x in (Q, G, Gg) if x is not None], axis=1)
+    n_features = T.shape[1]
+    if kind == "rhs":  # columns: q̇ (4) then [V̇, ω̇] (6); the quaternion rate's 12 rows at the end
+        T = np.concatenate([np.zeros(T.shape[:2] + (4,)), T], axis=2)
+        T = np.concatenate([T, np.broadcast_to(np.concatenate([_TQD, np.zeros((12, 6))], axis=1), (P, 12, 10))], axis=1)
     c_rot = model.c_rot
     from robowing.rig.rotational import trailing_edge_rotational_coefficient
 
@@ -259,7 +267,10 @@ def _build(model, kind: str, src: tuple) -> FusedTables:
         Q=Q,
         Gg=Gg,
         T=T,
-        n_features=T.shape[1],
+        n_features=n_features,
+        tr_weights=None if all(f[2] == 1.0 for f in flows) else np.array([f[2] for f in flows])[:, None, None],
+        rot_flow=next((i for i, f in enumerate(flows) if f[3]), None),
+        r_col=r[:, None],
         r=r,
         r_sums=np.stack([np.ones_like(r), r], axis=1),
         k_tr=(0.5 * rho) * (chord * width),
@@ -383,25 +394,30 @@ def _compress(Q) -> np.ndarray:
 
 
 def _folded_coefficients(cs):
-    """``(folded, sign) -> (C_L, C_D)`` for the coefficient sets of ``rig.coefficients`` whose fits
-    are written out here on the folded angle (``rig.coefficients._fold``), with numpy's sin and
-    cos: on the ~80 strips of a call they cost less than ``kinematics.trig.sin_cos``, which pays
-    off on long arrays (the rig's), and agree with it to a few units in the last place; None for
-    any other set (its own ``lift_drag`` is called). tests/test_flight_fused.py checks both
-    against ``lift_drag`` over all angles."""
+    """``(folded (…), sign (…)) -> (…, 2)`` the pairs ``(C_L, C_D)`` for the coefficient sets of
+    ``rig.coefficients`` whose fits are written out here on the folded angle
+    (``rig.coefficients._fold``), with numpy's sine (on the ~80 strips of a call it costs less
+    than ``kinematics.trig.sin_cos``, which pays off on the rig's long arrays; they agree to a few
+    units in the last place); None for any other set (its own ``lift_drag`` is called).
+    tests/test_flight_fused.py checks both against ``lift_drag`` over all angles."""
     from robowing.rig.coefficients import _CD_SHIFT, _CL_SHIFT, Dickinson1999, HelmboldBlasius
 
     if type(cs) is Dickinson1999:
+        # C_L = 0.225 + 1.58 sin(2.13 α − 7.20°), C_D = 1.92 − 1.55 cos(2.04 α − 9.82°), the cosine
+        # as sin(x + π/2): one sine call for the pair.
+        k = np.array([2.13, 2.04])
+        shift = np.array([_CL_SHIFT, _CD_SHIFT - 0.5 * np.pi])
+        amp = np.array([1.58, -1.55])
+        base = np.array([0.225, 1.92])
 
-        def dickinson(folded, sign):  # C_L = 0.225 + 1.58 sin(2.13 α − 7.20°), C_D = 1.92 − 1.55 cos(2.04 α − 9.82°)
-            cl = np.sin(2.13 * folded - _CL_SHIFT)
-            cl *= 1.58
-            cl += 0.225
-            cl *= sign
-            cd = np.cos(2.04 * folded - _CD_SHIFT)
-            cd *= -1.55
-            cd += 1.92
-            return cl, cd
+        def dickinson(folded, sign):
+            x = folded[..., None] * k
+            x -= shift
+            np.sin(x, out=x)
+            x *= amp
+            x += base
+            x[..., 0] *= sign
+            return x
 
         return dickinson
     if type(cs) is HelmboldBlasius:
@@ -409,23 +425,28 @@ def _folded_coefficients(cs):
 
         def helmbold(folded, sign):  # C_L = a sin α cos α, C_D = a sin² α + C_f cos² α
             sn, cn = np.sin(folded), np.cos(folded)
-            return sign * (a * sn * cn), a * sn * sn + cf * cn * cn
+            return np.stack([sign * (a * sn * cn), a * sn * sn + cf * cn * cn], axis=-1)
 
         return helmbold
     return None
 
 
 def _strip_sums(t: FusedTables, lin: np.ndarray, out: np.ndarray) -> None:
-    """The strip sums (:class:`FusedTables` ``G``'s rows), (K,3,2,2), into ``out``, from the
-    affine terms ``lin`` (K, M) of the flows (``rig.translational``, ``rig.rotational``)."""
+    """The strip sums (:class:`FusedTables` ``G``'s rows), (K, 2 sides, 4: F_x, F_z, d F_z, 0,
+    2: Σ, Σ r), into ``out``, from the affine terms ``lin`` (K, M) of the flows
+    (``rig.translational``, ``rig.rotational``).
+
+    The chord-normal pairs ride as complex numbers ``−u_n + i u_c`` and ``C_L + i C_D``: their
+    product is ``(C_L (−u_n) − C_D u_c) + i (C_L u_c + C_D (−u_n))``, i.e. ``F_x + i F_z`` over
+    ``½ρ U c dr`` (``rig.translational``), in one multiplication."""
     K = lin.shape[0]
     nf = len(t.flows)
-    ab = lin[:, : nf * 8].reshape(K, nf, 2, 2, 2, 1)
-    u = ab[:, :, :, 1] * t.r
-    u += ab[:, :, :, 0]  # (K, nf, 2: u_c, −u_n, 2 sides, N)
-    uc, mn = u[:, :, 0], u[:, :, 1]
+    ab = lin[:, : nf * 8].reshape(K, nf, 2, 2, 1, 2)
+    u = ab[:, :, 1] * t.r_col
+    u += ab[:, :, 0]  # (K, nf, 2 sides, N, [−u_n, u_c])
+    mn, uc = u[..., 0], u[..., 1]
     sq = u * u
-    speed = np.add(sq[:, :, 0], sq[:, :, 1], out=sq[:, :, 0])
+    speed = np.add(sq[..., 0], sq[..., 1])
     np.sqrt(speed, out=speed)  # not np.hypot (rig.translational.strip_flow)
     alpha = np.arctan2(mn, uc)  # rig.translational.angle_of_attack: atan2(−u_n, u_c)
     # rig.coefficients._fold and Wing.cop_chord_fraction share |π/2 − |α||.
@@ -442,52 +463,44 @@ def _strip_sums(t: FusedTables, lin: np.ndarray, out: np.ndarray) -> None:
         folded = np.subtract(0.5 * np.pi, a_off, out=a_off)
         sign = np.copysign(1.0, alpha)
         sign *= s_off
-        cl, cd = t.coefficients(folded, sign)
+        c = t.coefficients(folded, sign)
     else:
-        cl, cd = t.cs.lift_drag(alpha)
-    out[...] = 0.0
-    Fx, Fz_sum, dFz = out[:, 0], out[:, 1], out[:, 2]
-    buf = np.zeros((K, 3, 2, t.r.size))
-    for f, (_, _, w_tr, rot) in enumerate(t.flows):
-        U, c_u, m_u, dd = speed[:, f], uc[:, f], mn[:, f], d[:, f]
-        Fz = None
-        if w_tr != 0.0:
-            k = U * (t.k_tr if w_tr > 0.0 else -t.k_tr)
-            # rig.translational: F_x = k (−C_L u_n − C_D u_c), F_z = k (C_L u_c − C_D u_n)
-            fx = cl[:, f] * m_u
-            fx -= cd[:, f] * c_u
-            fx *= k
-            buf[:, 0] += fx
-            Fz = cl[:, f] * c_u
-            Fz += cd[:, f] * m_u
-            Fz *= k
-        if rot:  # rig.rotational: C ρ U α̇ c² dr along z_w, C by the edge the flow meets first
-            Fr = np.where(c_u >= 0.0, t.rot_le, t.rot_te)
-            Fr *= U
-            Fr *= lin[:, nf * 8 : nf * 8 + 2, None]
-            Fz = Fr if Fz is None else np.add(Fz, Fr, out=Fz)
-        if Fz is not None:
-            buf[:, 1] += Fz
-            Fz *= dd
-            buf[:, 2] += Fz
-    np.matmul(buf, t.r_sums, out=out)
+        c = np.stack(t.cs.lift_drag(alpha), axis=-1)
+    k = speed * t.k_tr
+    if t.tr_weights is not None:
+        k *= t.tr_weights
+    buf = np.empty(u.shape[:-1] + (4,))  # (K, nf, 2, N, [F_x, F_z, d F_z, 0])
+    Fc = buf[..., 0:2].view(complex)[..., 0]
+    np.multiply(c.view(complex)[..., 0], u.view(complex)[..., 0], out=Fc)
+    Fc *= k  # F_x + i F_z of the translational force, per flow
+    Fz = buf[..., 1]
+    if t.rot_flow is not None:  # rig.rotational: C ρ U α̇ c² dr along z_w, C by the edge the flow meets first
+        f = t.rot_flow
+        Fr = np.where(uc[:, f] >= 0.0, t.rot_le, t.rot_te)
+        Fr *= speed[:, f]
+        Fr *= lin[:, nf * 8 : nf * 8 + 2, None]
+        Fz[:, f] += Fr
+    np.multiply(Fz, d, out=buf[..., 2])
+    buf[..., 3] = 0.0
+    if nf == 1:
+        np.matmul(np.swapaxes(buf[:, 0], -1, -2), t.r_sums, out=out)
+    else:
+        np.matmul(np.swapaxes(buf.sum(axis=1), -1, -2), t.r_sums, out=out)
 
 
 _NQ = 49
+_NS = 16
 
 
-def _features(t: FusedTables, V, w, j, scalar: bool) -> np.ndarray:
-    """(K, n_features): the products ``z_a z_b``, the strip sums, then room for the gravity's three."""
-    K = V.shape[0]
-    F = np.empty((K, t.n_features))
-    z = np.empty((K, 7))
-    z[:, 0] = 1.0
-    z[:, 1:4] = V
-    z[:, 4:7] = w
+def _features(t: FusedTables, z, j, scalar: bool, extra: int = 0) -> np.ndarray:
+    """(K, n_features + extra): the products ``z_a z_b`` of ``z = [1, V, ω]`` (K,7), the strip
+    sums, then room for the gravity's three and ``extra`` more."""
+    K = z.shape[0]
+    F = np.empty((K, t.n_features + extra))
     np.multiply(z[:, :, None], z[:, None, :], out=F[:, :_NQ].reshape(K, 7, 7))
     if t.L is not None:
         lin = z @ t.L[j] if scalar else np.einsum("ka,kam->km", z, t.L[j])
-        _strip_sums(t, lin, F[:, _NQ : _NQ + 12].reshape(K, 3, 2, 2))
+        _strip_sums(t, lin, F[:, _NQ : _NQ + _NS].reshape(K, 2, 4, 2))
     return F
 
 
@@ -498,9 +511,11 @@ def fused_aero_wrench(model, j, V_body, omega_body) -> np.ndarray:
     V = np.atleast_2d(np.asarray(V_body, dtype=float))
     w = np.atleast_2d(np.asarray(omega_body, dtype=float))
     K = max(V.shape[0], w.shape[0], np.size(j))
-    V, w = np.broadcast_to(V, (K, 3)), np.broadcast_to(w, (K, 3))
+    z = np.empty((K, 7))
+    z[:, 0] = 1.0
+    z[:, 1:4], z[:, 4:7] = V, w
     scalar = np.ndim(j) == 0
-    F = _features(t, V, w, j, scalar)
+    F = _features(t, z, j, scalar)
     return F @ t.T[j] if scalar else np.einsum("ka,kab->kb", F, t.T[j])
 
 
@@ -511,22 +526,22 @@ def fused_rhs(model, j, X) -> np.ndarray:
         X = np.atleast_2d(X)
     K = X.shape[0]
     scalar = isinstance(j, (int, np.integer))
-    V = X[:, 7:10]
-    F = _features(t, V, X[:, 10:13], j, scalar)
+    z = np.empty((K, 7))
+    z[:, 0] = 1.0
+    z[:, 1:] = X[:, 7:13]
+    F = _features(t, z, j, scalar, 12)
     q = X[:, 3:7]
-    y = np.empty((K, 4))
-    y[:, 0] = 1.0
-    y[:, 1:] = V
+    # q̇ = ½ q ⊗ (0, ω) on the products q_a ω_b: the tables' last 12 rows, columns 0–3
+    np.multiply(q[:, :, None], z[:, None, 4:7], out=F[:, -12:].reshape(K, 4, 3))
     qq = q[:, :, None] * q[:, None, :]
-    o = (qq.reshape(K, 16, 1) * y[:, None, :]).reshape(K, 64) @ _TQY
+    o = (qq.reshape(K, 16, 1) * z[:, None, 0:4]).reshape(K, 64) @ _TQY
     o /= o[:, 3:4]
     out = np.empty((K, 13))
-    np.add(o[:, 4:7], V, out=out[:, :3])
+    np.add(o[:, 4:7], z[:, 1:4], out=out[:, :3])
     if t.Gg is not None:
-        F[:, -3:] = o[:, :3]  # (R_BE's third row − e_z; e_z is in the tables' constant term)
+        F[:, -15:-12] = o[:, :3]  # (R_BE's third row − e_z; e_z is in the tables' constant term)
     if scalar:
-        np.matmul(F, t.T[j], out=out[:, 7:])
+        np.matmul(F, t.T[j], out=out[:, 3:])
     else:
-        out[:, 7:] = np.einsum("ka,kab->kb", F, t.T[j])
-    np.matmul((q[:, :, None] * X[:, None, 10:13]).reshape(K, 12), _TQD, out=out[:, 3:7])
+        out[:, 3:] = np.einsum("ka,kab->kb", F, t.T[j])
     return out
