@@ -29,7 +29,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from robowing.flight.hover import HoverTrim, normalise_quaternions
-from robowing.flight.model import STATE8, FlightModel, _phase_tables, _wing_points, skew
+from robowing.flight.model import STATE8, FlightModel, _phase_tables, _wing_points, rigid_wing_mass_sums, skew
 from robowing.kinematics.config import InputError, require_range
 from robowing.kinematics.trajectory import SIDES
 
@@ -71,51 +71,6 @@ def stacked_model(model: FlightModel, controls_list) -> tuple[FlightModel, np.nd
     if model.wake_flow is not None:
         m.wake_flow = {s: tuple(np.tile(np.asarray(x), (len(distinct), 1)) for x in model.wake_flow[s]) for s in SIDES}
     return m, np.asarray(index, dtype=np.int64) * P
-
-
-_EPS = np.zeros((3, 3, 3))
-_EPS[0, 1, 2] = _EPS[1, 2, 0] = _EPS[2, 0, 1] = 1.0
-_EPS[0, 2, 1] = _EPS[2, 1, 0] = _EPS[1, 0, 2] = -1.0
-
-
-def rigid_wing_mass_sums(tables: dict, r_b: np.ndarray, m: np.ndarray, pos_wing: np.ndarray) -> dict:
-    """``model._wing_mass_sums`` from the wing's mass moments instead of its points: a rigid
-    wing's points sit at ``ρ_k = r_b + R p_k``, so every sum over them needs only the wing's
-    mass M₀ = Σ m_k, first moment s = Σ m_k p_k and second moment I = Σ m_k p_k p_kᵀ (wing frame,
-    about the hinge), rotated: with q = R s and Q = R I Rᵀ, ``S = M₀ r_b + q``, ``Ṡ = ω × q``,
-    ``S̈ = ω̇ × q + ω × (ω × q)``, ``Σ m ρρᵀ = M₀ r_b r_bᵀ + r_b qᵀ + q r_bᵀ + Q``,
-    ``Σ m ρ̇ρᵀ = [ω]× (q r_bᵀ + Q)``, and ``Σ m ρ × (A ρ_rel) = r_b × A q + ε : (A Qᵀ)`` for the
-    ``H`` (A = [ω̇]× + [ω]×²) and ``h_rel`` (A = [ω]×) terms. The same dict, (P, …) in B; a
-    batch of flights costs O(P) small products rather than O(P × points) (tested against the
-    point sums)."""
-    from robowing.flight.model import cross
-
-    M0 = float(m.sum())
-    s_w = m @ pos_wing
-    I_w = np.einsum("k,ki,kj->ij", m, pos_wing, pos_wing)
-    P = tables["right"]["R"].shape[0]
-    out = {k: np.zeros((P, 3)) for k in ("S", "Sd", "Sdd", "H", "h_rel")} | {k: np.zeros((P, 3, 3)) for k in ("J", "C")}
-    eye = np.eye(3)
-    rb = np.broadcast_to(r_b, (P, 3))
-    for side in SIDES:
-        tb = tables[side]
-        R, w, wd = tb["R"], tb["w"], tb["wd"]
-        q = R @ s_w
-        Q = R @ I_w @ np.swapaxes(R, 1, 2)
-        wq = cross(w, q)
-        out["S"] += M0 * rb + q
-        out["Sd"] += wq
-        out["Sdd"] += cross(wd, q) + cross(w, wq)
-        qr = q[:, :, None] * r_b[None, None, :]  # q r_bᵀ
-        rr = M0 * np.outer(r_b, r_b) + np.swapaxes(qr, 1, 2) + qr + Q
-        out["J"] += np.trace(rr, axis1=1, axis2=2)[:, None, None] * eye - rr
-        Wx = skew(w)
-        dr = Wx @ (qr + Q)
-        out["C"] += np.trace(dr, axis1=1, axis2=2)[:, None, None] * eye - dr
-        A = skew(wd) + Wx @ Wx
-        out["H"] += cross(rb, np.einsum("pij,pj->pi", A, q)) + np.einsum("ijk,pkl,pjl->pi", _EPS, A, Q)
-        out["h_rel"] += cross(rb, wq) + np.einsum("ijk,pkl,pjl->pi", _EPS, Wx, Q)
-    return out
 
 
 def rk4_step_rows(model: FlightModel, row_base, k: int, X: np.ndarray, h: float) -> np.ndarray:

@@ -133,7 +133,7 @@ def _sources(model) -> tuple:
 
 
 def _key(model) -> tuple:
-    return (tuple(model.components), float(model.induced_velocity_m_s), float(model.g_m_s2), float(model.rho))
+    return (model.components, model.induced_velocity_m_s)
 
 
 def fused_tables(model, kind: str) -> FusedTables:
@@ -148,7 +148,8 @@ def fused_tables(model, kind: str) -> FusedTables:
         src = t.sources
         # the fields a model's users replace (stacked_model copies; the induced-flow search
         # changes components and velocity) are checked on every call; all on a rebuild
-        if src[0] is model._R and src[3] is model.mass_matrix_inv and src[4] is model.wake_flow and t.key == _key(model):
+        key = t.key
+        if src[0] is model._R and src[3] is model.mass_matrix_inv and src[4] is model.wake_flow and key[0] is model.components and key[1] == model.induced_velocity_m_s:
             return t
     src = _sources(model)
     t = _build(model, kind, src)
@@ -469,10 +470,10 @@ def _strip_sums(t: FusedTables, lin: np.ndarray, out: np.ndarray) -> None:
     k = speed * t.k_tr
     if t.tr_weights is not None:
         k *= t.tr_weights
+    c *= k[..., None]  # ½ρ U c dr (C_L, C_D)
     buf = np.empty(u.shape[:-1] + (4,))  # (K, nf, 2, N, [F_x, F_z, d F_z, 0])
-    Fc = buf[..., 0:2].view(complex)[..., 0]
-    np.multiply(c.view(complex)[..., 0], u.view(complex)[..., 0], out=Fc)
-    Fc *= k  # F_x + i F_z of the translational force, per flow
+    # F_x + i F_z of the translational force, per flow
+    np.multiply(c.view(complex)[..., 0], u.view(complex)[..., 0], out=buf[..., 0:2].view(complex)[..., 0])
     Fz = buf[..., 1]
     if t.rot_flow is not None:  # rig.rotational: C ρ U α̇ c² dr along z_w, C by the edge the flow meets first
         f = t.rot_flow

@@ -73,6 +73,7 @@ __all__ = [
     "insect_body",
     "FlightModel",
     "skew",
+    "rigid_wing_mass_sums",
 ]
 
 STATE13 = ("x", "y", "z", "q_w", "q_x", "q_y", "q_z", "u", "v", "w", "p", "q", "r")
@@ -200,6 +201,49 @@ def _wing_mass_sums(tables: dict, r_b: np.ndarray, m: np.ndarray, pos_wing: np.n
     return {"S": S, "Sd": Sd, "Sdd": Sdd, "J": J, "C": C, "H": H, "h_rel": h_rel}
 
 
+_EPS = np.zeros((3, 3, 3))
+_EPS[0, 1, 2] = _EPS[1, 2, 0] = _EPS[2, 0, 1] = 1.0
+_EPS[0, 2, 1] = _EPS[2, 1, 0] = _EPS[1, 0, 2] = -1.0
+
+
+def rigid_wing_mass_sums(tables: dict, r_b: np.ndarray, m: np.ndarray, pos_wing: np.ndarray) -> dict:
+    """:func:`_wing_mass_sums` from the wing's mass moments instead of its points: a rigid
+    wing's points sit at ``ρ_k = r_b + R p_k``, so every sum over them needs only the wing's
+    mass M₀ = Σ m_k, first moment s = Σ m_k p_k and second moment I = Σ m_k p_k p_kᵀ (wing frame,
+    about the hinge), rotated: with q = R s and Q = R I Rᵀ, ``S = M₀ r_b + q``, ``Ṡ = ω × q``,
+    ``S̈ = ω̇ × q + ω × (ω × q)``, ``Σ m ρρᵀ = M₀ r_b r_bᵀ + r_b qᵀ + q r_bᵀ + Q``,
+    ``Σ m ρ̇ρᵀ = [ω]× (q r_bᵀ + Q)``, and ``Σ m ρ × (A ρ_rel) = r_b × A q + ε : (A Qᵀ)`` for the
+    ``H`` (A = [ω̇]× + [ω]×²) and ``h_rel`` (A = [ω]×) terms. The same dict, (P, …) in B; a
+    batch of flights costs O(P) small products rather than O(P × points) (tested against the
+    point sums). What the model's tables use (the point sums stay as the check)."""
+    M0 = float(m.sum())
+    s_w = m @ pos_wing
+    I_w = np.einsum("k,ki,kj->ij", m, pos_wing, pos_wing)
+    P = tables["right"]["R"].shape[0]
+    out = {k: np.zeros((P, 3)) for k in ("S", "Sd", "Sdd", "H", "h_rel")} | {k: np.zeros((P, 3, 3)) for k in ("J", "C")}
+    eye = np.eye(3)
+    rb = np.broadcast_to(r_b, (P, 3))
+    for side in SIDES:
+        tb = tables[side]
+        R, w, wd = tb["R"], tb["w"], tb["wd"]
+        q = R @ s_w
+        Q = R @ I_w @ np.swapaxes(R, 1, 2)
+        wq = cross(w, q)
+        out["S"] += M0 * rb + q
+        out["Sd"] += wq
+        out["Sdd"] += cross(wd, q) + cross(w, wq)
+        qr = q[:, :, None] * r_b[None, None, :]  # q r_bᵀ
+        rr = M0 * np.outer(r_b, r_b) + np.swapaxes(qr, 1, 2) + qr + Q
+        out["J"] += np.trace(rr, axis1=1, axis2=2)[:, None, None] * eye - rr
+        Wx = skew(w)
+        dr = Wx @ (qr + Q)
+        out["C"] += np.trace(dr, axis1=1, axis2=2)[:, None, None] * eye - dr
+        A = skew(wd) + Wx @ Wx
+        out["H"] += cross(rb, np.einsum("pij,pj->pi", A, q)) + np.einsum("ijk,pkl,pjl->pi", _EPS, A, Q)
+        out["h_rel"] += cross(rb, wq) + np.einsum("ijk,pkl,pjl->pi", _EPS, Wx, Q)
+    return out
+
+
 def insect_body(species: Species, n_strips: int = 40, n_phase: int = 256) -> InsectBody:
     """The body of ``species`` with O at the centre of mass of the whole insect averaged over a
     wingbeat of the species' own kinematics (``FlightControls.from_species``).
@@ -298,7 +342,7 @@ class FlightModel:
         self.n_phase = 2 * self.steps_per_wingbeat
         self.t_hat = np.arange(self.n_phase) / self.n_phase
         self.tables = _phase_tables(self.controls, self.freq_hz, self.t_hat, species.kinematics, species.stroke_plane_angle_rad)
-        sums = _wing_mass_sums(self.tables, self.body.hinge_body_m, m_pts, pos_pts)
+        sums = rigid_wing_mass_sums(self.tables, self.body.hinge_body_m, m_pts, pos_pts)
         self.mass_kg = self.body.mass_kg + 2.0 * float(m_pts.sum())
         self.S = self.body.first_moment_kg_m + sums["S"]
         self.Sd, self.Sdd, self.C, self.H, self.h_rel = sums["Sd"], sums["Sdd"], sums["C"], sums["H"], sums["h_rel"]
