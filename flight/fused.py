@@ -107,6 +107,7 @@ class FusedTables:
     key: tuple
     sources: tuple
     L: np.ndarray | None
+    L_strips: np.ndarray | None
     flows: tuple
     G: np.ndarray | None
     Q: np.ndarray | None
@@ -115,8 +116,8 @@ class FusedTables:
     n_features: int
     tr_weights: np.ndarray | None
     rot_flow: int | None
-    r_col: np.ndarray
     r: np.ndarray
+    r12: np.ndarray
     r_sums: np.ndarray
     k_tr: np.ndarray
     rot_le: np.ndarray
@@ -198,8 +199,8 @@ def _build(model, kind: str, src: tuple) -> FusedTables:
         nf = len(flows)
         L = np.zeros((P, 7, nf * 8 + 2))
         Lv = L.reshape(P, 7, -1)
-        col = lambda f, c, t, s: ((f * 2 + t) * 2 + s) * 2 + c  # noqa: E731  (c: 0 −u_n, 1 u_c)
-        G = np.zeros((P, 16, 6))
+        col = lambda f, c, t, s: ((f * 2 + c) * 2 + s) * 2 + t  # noqa: E731  (c: 0 −u_n, 1 u_c)
+        G = np.zeros((P, 12, 6))
         n_B = model._stroke_normal_B
         for s, side in enumerate(SIDES):
             c = [model._R[s][:, :, i] for i in range(3)]  # the wing's axes in B
@@ -222,9 +223,9 @@ def _build(model, kind: str, src: tuple) -> FusedTables:
                     Lv[:, :, col(f, cc, tt, s)] = v
             Lv[:, :, nf * 8 + s] = -lw[1]  # α̇ = −ω_W,y (rig.rotational)
             # strip sums -> wrench about O in B: F_B = c0 ΣF_x + c2 ΣF_z,
-            # τ_O = c0 ΣrF_z − c1 ΣdF_z − c2 ΣrF_x + r_b × F_B; rows (s, q, m) for q = F_x, F_z,
-            # d F_z (and a zero pad) and m = Σ, Σ r
-            g = lambda q, m: (s * 4 + q) * 2 + m  # noqa: E731
+            # τ_O = c0 ΣrF_z − c1 ΣdF_z − c2 ΣrF_x + r_b × F_B; rows (q, s, m) for q = F_x, F_z,
+            # d F_z and m = Σ, Σ r
+            g = lambda q, m: (q * 2 + s) * 2 + m  # noqa: E731
             G[:, g(0, 0), :3], G[:, g(0, 0), 3:] = c[0], np.cross(r_b, c[0])
             G[:, g(0, 1), 3:] = -c[2]
             G[:, g(1, 0), :3], G[:, g(1, 0), 3:] = c[2], np.cross(r_b, c[2])
@@ -258,29 +259,37 @@ def _build(model, kind: str, src: tuple) -> FusedTables:
     c_te = trailing_edge_rotational_coefficient(c_rot, x0)
     rho = model.rho
     slope = (model.wing.cop_chord_fraction_at_90deg - model.wing.cop_chord_fraction_at_0deg) / (np.pi / 2)
+    N = r.size
+    r12 = np.stack([np.ones_like(r), r])  # u = a + r b
+    L_strips = None
+    if L is not None:  # the strips' flow straight from z at a fixed phase: (P, 7, (4 nf + 2) N)
+        nf4 = 4 * len(flows)
+        L_strips = np.concatenate([(L[:, :, : 2 * nf4].reshape(P, 7, nf4, 2) @ r12).reshape(P, 7, nf4 * N), np.repeat(L[:, :, 2 * nf4 :], N, axis=2)], axis=2)
+    per_strip = lambda x: np.broadcast_to(x, (1, 1, 2, N)).copy()  # noqa: E731  (the arrays' own shape for one state)
     return FusedTables(
         kind=kind,
         key=_key(model),
         sources=src,
         L=L,
+        L_strips=L_strips,
         flows=flows,
         G=G,
         Q=Q,
         Gg=Gg,
         T=T,
         n_features=n_features,
-        tr_weights=None if all(f[2] == 1.0 for f in flows) else np.array([f[2] for f in flows])[:, None, None],
+        tr_weights=None if all(f[2] == 1.0 for f in flows) else np.array([f[2] for f in flows])[None, :, None, None],
         rot_flow=next((i for i, f in enumerate(flows) if f[3]), None),
-        r_col=r[:, None],
         r=r,
-        r_sums=np.stack([np.ones_like(r), r], axis=1),
-        k_tr=(0.5 * rho) * (chord * width),
-        rot_le=np.broadcast_to((c_rot * rho) * (chord**2 * width), r.shape).copy(),
-        rot_te=np.broadcast_to((c_te * rho) * (chord**2 * width), r.shape).copy(),
+        r12=r12,
+        r_sums=np.ascontiguousarray(r12.T),
+        k_tr=per_strip((0.5 * rho) * (chord * width)),
+        rot_le=per_strip((c_rot * rho) * (chord**2 * width))[0],
+        rot_te=per_strip((c_te * rho) * (chord**2 * width))[0],
         # Wing.cop_chord_fraction: ξ = ½ + sign(off) ((ξ0 − ½ + k π/2) − k |off|), k = (ξ90 − ξ0)/(π/2)
-        x0_half_chord=(np.broadcast_to(x0, r.shape) - 0.5) * chord,
-        cop_const_chord=(model.wing.cop_chord_fraction_at_0deg - 0.5 + slope * np.pi / 2) * chord,
-        cop_slope_chord=slope * chord,
+        x0_half_chord=per_strip((np.broadcast_to(x0, r.shape) - 0.5) * chord),
+        cop_const_chord=per_strip((model.wing.cop_chord_fraction_at_0deg - 0.5 + slope * np.pi / 2) * chord),
+        cop_slope_chord=per_strip(slope * chord),
         cs=model.cs,
         coefficients=_folded_coefficients(model.cs),
     )
@@ -395,30 +404,29 @@ def _compress(Q) -> np.ndarray:
 
 
 def _folded_coefficients(cs):
-    """``(folded (…), sign (…)) -> (…, 2)`` the pairs ``(C_L, C_D)`` for the coefficient sets of
-    ``rig.coefficients`` whose fits are written out here on the folded angle
-    (``rig.coefficients._fold``), with numpy's sine (on the ~80 strips of a call it costs less
-    than ``kinematics.trig.sin_cos``, which pays off on the rig's long arrays; they agree to a few
-    units in the last place); None for any other set (its own ``lift_drag`` is called).
-    tests/test_flight_fused.py checks both against ``lift_drag`` over all angles."""
+    """``(folded, sign) -> (C_L, C_D)`` for the coefficient sets of ``rig.coefficients`` whose
+    fits are written out here on the folded angle (``rig.coefficients._fold``), with numpy's
+    sine and cosine (on the ~80 strips of a call they cost less than ``kinematics.trig.sin_cos``,
+    which pays off on the rig's long arrays; they agree to a few units in the last place); None
+    for any other set (its own ``lift_drag`` is called). tests/test_flight_fused.py checks both
+    against ``lift_drag`` over all angles."""
     from robowing.rig.coefficients import _CD_SHIFT, _CL_SHIFT, Dickinson1999, HelmboldBlasius
 
     if type(cs) is Dickinson1999:
-        # C_L = 0.225 + 1.58 sin(2.13 α − 7.20°), C_D = 1.92 − 1.55 cos(2.04 α − 9.82°), the cosine
-        # as sin(x + π/2): one sine call for the pair.
-        k = np.array([2.13, 2.04])
-        shift = np.array([_CL_SHIFT, _CD_SHIFT - 0.5 * np.pi])
-        amp = np.array([1.58, -1.55])
-        base = np.array([0.225, 1.92])
 
-        def dickinson(folded, sign):
-            x = folded[..., None] * k
-            x -= shift
-            np.sin(x, out=x)
-            x *= amp
-            x += base
-            x[..., 0] *= sign
-            return x
+        def dickinson(folded, sign):  # C_L = 0.225 + 1.58 sin(2.13 α − 7.20°), C_D = 1.92 − 1.55 cos(2.04 α − 9.82°)
+            cl = np.multiply(folded, 2.13)
+            cl -= _CL_SHIFT
+            np.sin(cl, out=cl)
+            cl *= 1.58
+            cl += 0.225
+            cl *= sign
+            cd = np.multiply(folded, 2.04)
+            cd -= _CD_SHIFT
+            np.cos(cd, out=cd)
+            cd *= -1.55
+            cd += 1.92
+            return cl, cd
 
         return dickinson
     if type(cs) is HelmboldBlasius:
@@ -426,35 +434,30 @@ def _folded_coefficients(cs):
 
         def helmbold(folded, sign):  # C_L = a sin α cos α, C_D = a sin² α + C_f cos² α
             sn, cn = np.sin(folded), np.cos(folded)
-            return np.stack([sign * (a * sn * cn), a * sn * sn + cf * cn * cn], axis=-1)
+            return sign * (a * sn * cn), a * sn * sn + cf * cn * cn
 
         return helmbold
     return None
 
 
-def _strip_sums(t: FusedTables, lin: np.ndarray, out: np.ndarray) -> None:
-    """The strip sums (:class:`FusedTables` ``G``'s rows), (K, 2 sides, 4: F_x, F_z, d F_z, 0,
-    2: Σ, Σ r), into ``out``, from the affine terms ``lin`` (K, M) of the flows
-    (``rig.translational``, ``rig.rotational``).
-
-    The chord-normal pairs ride as complex numbers ``−u_n + i u_c`` and ``C_L + i C_D``: their
-    product is ``(C_L (−u_n) − C_D u_c) + i (C_L u_c + C_D (−u_n))``, i.e. ``F_x + i F_z`` over
-    ``½ρ U c dr`` (``rig.translational``), in one multiplication."""
-    K = lin.shape[0]
+def _strip_sums(t: FusedTables, flow: np.ndarray, out: np.ndarray) -> None:
+    """The strip sums (:class:`FusedTables` ``G``'s rows), (K, 3: F_x, F_z, d F_z, 2 sides,
+    2: Σ, Σ r), into ``out``, from the strips' flow ``flow`` (K, 4 nf + 2, N): rows
+    ``(f·2 + c)·2 + s`` (c: −u_n, u_c) then α̇ per side (``rig.translational``,
+    ``rig.rotational``). Every operation is on whole (K, nf, 2, N) arrays."""
+    K, N = flow.shape[0], t.r.size
     nf = len(t.flows)
-    ab = lin[:, : nf * 8].reshape(K, nf, 2, 2, 1, 2)
-    u = ab[:, :, 1] * t.r_col
-    u += ab[:, :, 0]  # (K, nf, 2 sides, N, [−u_n, u_c])
-    mn, uc = u[..., 0], u[..., 1]
-    sq = u * u
-    speed = np.add(sq[..., 0], sq[..., 1])
+    uv = flow[:, : 4 * nf].reshape(K, nf, 2, 2, N)
+    mn, uc = uv[:, :, 0], uv[:, :, 1]  # −u_n, u_c: (K, nf, 2 sides, N)
+    speed = mn * mn
+    speed += uc * uc
     np.sqrt(speed, out=speed)  # not np.hypot (rig.translational.strip_flow)
     alpha = np.arctan2(mn, uc)  # rig.translational.angle_of_attack: atan2(−u_n, u_c)
     # rig.coefficients._fold and Wing.cop_chord_fraction share |π/2 − |α||.
     off = np.abs(alpha)
     np.subtract(0.5 * np.pi, off, out=off)
     s_off = np.sign(off)
-    a_off = np.abs(off)
+    a_off = np.abs(off, out=off)
     # d_cp = (x̂0 − ξ(α)) c with ξ = ½ + sign(off) (ξ0 − ½ + k π/2 − k |off|) (Wing.cop_chord_fraction)
     d = t.cop_slope_chord * a_off
     np.subtract(t.cop_const_chord, d, out=d)
@@ -464,33 +467,44 @@ def _strip_sums(t: FusedTables, lin: np.ndarray, out: np.ndarray) -> None:
         folded = np.subtract(0.5 * np.pi, a_off, out=a_off)
         sign = np.copysign(1.0, alpha)
         sign *= s_off
-        c = t.coefficients(folded, sign)
+        cl, cd = t.coefficients(folded, sign)
     else:
-        c = np.stack(t.cs.lift_drag(alpha), axis=-1)
+        cl, cd = t.cs.lift_drag(alpha)
     k = speed * t.k_tr
     if t.tr_weights is not None:
         k *= t.tr_weights
-    c *= k[..., None]  # ½ρ U c dr (C_L, C_D)
-    buf = np.empty(u.shape[:-1] + (4,))  # (K, nf, 2, N, [F_x, F_z, d F_z, 0])
-    # F_x + i F_z of the translational force, per flow
-    np.multiply(c.view(complex)[..., 0], u.view(complex)[..., 0], out=buf[..., 0:2].view(complex)[..., 0])
-    Fz = buf[..., 1]
+    cl *= k  # ½ρ U c dr C_L
+    cd *= k
+    one = nf == 1
+    buf = np.empty((K, 3, 2, N)) if one else np.empty((K, 3, nf, 2, N))
+    Fx, Fz, dFz = buf[:, 0], buf[:, 1], buf[:, 2]
+    if one:
+        mn1, uc1, cl1, cd1 = mn[:, 0], uc[:, 0], cl[:, 0], cd[:, 0]
+    else:
+        mn1, uc1, cl1, cd1 = mn, uc, cl, cd
+    # rig.translational: F_x = k (−C_L u_n − C_D u_c), F_z = k (C_L u_c − C_D u_n)
+    np.multiply(cl1, mn1, out=Fx)
+    Fx -= cd1 * uc1
+    np.multiply(cl1, uc1, out=Fz)
+    Fz += cd1 * mn1
     if t.rot_flow is not None:  # rig.rotational: C ρ U α̇ c² dr along z_w, C by the edge the flow meets first
         f = t.rot_flow
         Fr = np.where(uc[:, f] >= 0.0, t.rot_le, t.rot_te)
         Fr *= speed[:, f]
-        Fr *= lin[:, nf * 8 : nf * 8 + 2, None]
-        Fz[:, f] += Fr
-    np.multiply(Fz, d, out=buf[..., 2])
-    buf[..., 3] = 0.0
-    if nf == 1:
-        np.matmul(np.swapaxes(buf[:, 0], -1, -2), t.r_sums, out=out)
+        Fr *= flow[:, 4 * nf :]
+        if one:
+            Fz += Fr
+        else:
+            Fz[:, f] += Fr
+    np.multiply(Fz, d[:, 0] if one else d, out=dFz)
+    if one:
+        np.matmul(buf.reshape(K, 6, N), t.r_sums, out=out.reshape(K, 6, 2))
     else:
-        np.matmul(np.swapaxes(buf.sum(axis=1), -1, -2), t.r_sums, out=out)
+        np.matmul(buf.sum(axis=2).reshape(K, 6, N), t.r_sums, out=out.reshape(K, 6, 2))
 
 
 _NQ = 49
-_NS = 16
+_NS = 12
 
 
 def _features(t: FusedTables, z, j, scalar: bool, extra: int = 0) -> np.ndarray:
@@ -500,8 +514,15 @@ def _features(t: FusedTables, z, j, scalar: bool, extra: int = 0) -> np.ndarray:
     F = np.empty((K, t.n_features + extra))
     np.multiply(z[:, :, None], z[:, None, :], out=F[:, :_NQ].reshape(K, 7, 7))
     if t.L is not None:
-        lin = z @ t.L[j] if scalar else np.einsum("ka,kam->km", z, t.L[j])
-        _strip_sums(t, lin, F[:, _NQ : _NQ + _NS].reshape(K, 2, 4, 2))
+        if scalar:
+            flow = (z @ t.L_strips[j]).reshape(K, -1, t.r.size)
+        else:
+            lin = np.einsum("ka,kam->km", z, t.L[j])
+            nf4 = 4 * len(t.flows)
+            flow = np.empty((K, nf4 + 2, t.r.size))
+            np.matmul(lin[:, : 2 * nf4].reshape(K, nf4, 2), t.r12, out=flow[:, :nf4])
+            flow[:, nf4:] = lin[:, 2 * nf4 :, None]
+        _strip_sums(t, flow, F[:, _NQ : _NQ + _NS].reshape(K, 3, 2, 2))
     return F
 
 
