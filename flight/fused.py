@@ -188,7 +188,7 @@ def _build(model, kind: str, src: tuple) -> FusedTables:
         Rt = np.swapaxes(model._R[s], 1, 2)  # Rt[p, i] = c_i
         lv = np.zeros((P, 3, 7))
         lv[:, :, 1:4] = Rt
-        lv[:, :, 4:7] = np.cross(r_b, Rt)
+        lv[:, :, 4:7] = _cross_const(r_b, Rt)
         lw = np.zeros((P, 3, 7))
         lw[:, :, 0] = np.einsum("pik,pk->pi", Rt, model._w[s])
         lw[:, :, 4:7] = Rt
@@ -226,12 +226,12 @@ def _build(model, kind: str, src: tuple) -> FusedTables:
             # τ_O = c0 ΣrF_z − c1 ΣdF_z − c2 ΣrF_x + r_b × F_B; rows (q, s, m) for q = F_x, F_z,
             # d F_z and m = Σ, Σ r
             g = lambda q, m: (q * 2 + s) * 2 + m  # noqa: E731
-            G[:, g(0, 0), :3], G[:, g(0, 0), 3:] = c[0], np.cross(r_b, c[0])
+            G[:, g(0, 0), :3], G[:, g(0, 0), 3:] = c[0], _cross_const(r_b, c[0])
             G[:, g(0, 1), 3:] = -c[2]
-            G[:, g(1, 0), :3], G[:, g(1, 0), 3:] = c[2], np.cross(r_b, c[2])
+            G[:, g(1, 0), :3], G[:, g(1, 0), 3:] = c[2], _cross_const(r_b, c[2])
             G[:, g(1, 1), 3:] = c[0]
             G[:, g(2, 0), 3:] = -c[1]
-    Qam, Qin = _quadratic_loads(model, P, lv_all, lw_all, model.components)
+    Qam, Qin = _quadratic_loads(model, P, lv_all, lw_all, model.components, rigid_body=kind == "rhs")
     Gg = None
     if kind == "rhs":
         MinvT = np.swapaxes(model.mass_matrix_inv, 1, 2)
@@ -320,13 +320,9 @@ def _embed(x) -> np.ndarray:
     return out
 
 
-def _quadratic_loads(model, P: int, lv, lw, comps) -> tuple[np.ndarray | None, np.ndarray]:
-    """(added mass (P,7,7,6) or None, rigid-body terms (P,7,7,6)): the quadratic forms on z of the
-    added-mass wrench (``rig.added_mass``, both wings, about O in B) and of the body equations'
-    velocity terms (``FlightModel.rhs_reference``: ``F − m ω × V − ω × (ω × S) − 2 ω × Ṡ − S̈``,
-    ``τ − S × (ω × V) − ω × J ω − 2 C ω − H``), written out term by term in the algebra of forms.
-    ``lv``, ``lw``: per side, the affine forms (P,3,7) of the wing-frame hinge velocity and wing
-    rate (:func:`_build`)."""
+def _rigid_body_quadratic(model, P: int) -> np.ndarray:
+    """(P,7,7,6) the quadratic form on z of the body equations' velocity terms
+    (:func:`_quadratic_loads`)."""
     S, Sd, Sdd, J, C, H, m = model.S, model.Sd, model.Sdd, model.J, model.C, model.H, model.mass_kg
     Qin = np.zeros((P, 7, 7, 6))
     iV, iw = slice(1, 4), slice(4, 7)
@@ -343,11 +339,23 @@ def _quadratic_loads(model, P: int, lv, lw, comps) -> tuple[np.ndarray | None, n
     Qin[:, iw, iw, 3:] -= np.einsum("iab,pbc->paci", _EPS, J)  # −ω × J ω
     Qin[:, 0, iw, 3:] -= 2.0 * np.swapaxes(C, 1, 2)  # −2 C ω
     Qin[:, 0, 0, 3:] -= H
+    return Qin
+
+
+def _quadratic_loads(model, P: int, lv, lw, comps, rigid_body: bool = True) -> tuple[np.ndarray | None, np.ndarray | None]:
+    """(added mass (P,7,7,6) or None, rigid-body terms (P,7,7,6)): the quadratic forms on z of the
+    added-mass wrench (``rig.added_mass``, both wings, about O in B) and of the body equations'
+    velocity terms (``FlightModel.rhs_reference``: ``F − m ω × V − ω × (ω × S) − 2 ω × Ṡ − S̈``,
+    ``τ − S × (ω × V) − ω × J ω − 2 C ω − H``), written out term by term in the algebra of forms.
+    ``lv``, ``lw``: per side, the affine forms (P,3,7) of the wing-frame hinge velocity and wing
+    rate (:func:`_build`); ``rigid_body`` False: the added mass alone (None for the other)."""
+    Qin = _rigid_body_quadratic(model, P) if rigid_body else None
     if "added_mass" not in comps:
         return None, Qin
     from robowing.rig.added_mass import added_mass_sums
     from robowing.rig.blade import BladeMotion
 
+    iV, iw = slice(1, 4), slice(4, 7)
     st = model.strips
     z3 = np.zeros((1, 3))
     S0, Sr, Sdm, Srr, Srd, Sddm, I_a = added_mass_sums(BladeMotion(z3, z3, z3, z3, st.r_m, st.chord_m, st.width_m, model.x0_hat), model.rho)
@@ -355,17 +363,16 @@ def _quadratic_loads(model, P: int, lv, lw, comps) -> tuple[np.ndarray | None, n
     Lh = np.zeros((3, 7))  # v_H = V + ω × r_b: (ω × r_b)_b = ε_bcd ω_c r_d
     Lh[:, iV] = np.eye(3)
     Lh[:, iw] = np.einsum("bcd,d->bc", _EPS, r_b)
-    global _EPS_LH
-    _EPS_LH = np.einsum("abk,bm->kam", _EPS, Lh)  # (k, a, m): Rt (p,i,k) @ it -> (p,i,a,m)
+    eps_lh = np.einsum("abk,bm->kam", _EPS, Lh).reshape(3, 21)  # (k, a·m): Rt (p,i,k) @ it -> (p,i,a,m)
     Qam = np.zeros((P, 7, 7, 6))
     for s in range(2):
         R = model._R[s]
         Rt = np.swapaxes(R, 1, 2)  # Rt[p, i] = c_i, the wing's axis i in B
         wd = model._wd[s]
         vW, wW = lv[s], lw[s]
-        wdW = np.concatenate([np.einsum("pik,pk->pi", Rt, wd)[:, :, None], np.zeros((P, 3, 3)), np.cross(model._w[s][:, None, :], Rt)], axis=2)  # Rᵀ(ω̇_W/B + ω × ω_W/B)
+        wdW = np.concatenate([np.einsum("pik,pk->pi", Rt, wd)[:, :, None], np.zeros((P, 3, 3)), -_cross_rows(Rt, model._w[s])], axis=2)  # Rᵀ(ω̇_W/B + ω × ω_W/B)
         aW = np.zeros((P, 3, 7, 7))  # Rᵀ (ω × v_H): c_i · (ω × v_H) = ε_abk ω_a v_H,b c_ik
-        aW[:, :, iw, :] = (Rt @ _EPS_LH.reshape(3, 21)).reshape(P, 3, 3, 7)  # (p, i, a, m)
+        aW[:, :, iw, :] = (Rt @ eps_lh).reshape(P, 3, 3, 7)  # (p, i, a, m)
         wx, wy, wz = wW[:, 0], wW[:, 1], wW[:, 2]
         Vx, Vy, Vz = vW[:, 0], vW[:, 1], vW[:, 2]
         A_n = aW[:, 2] + _outer(Vx, wy) - _outer(Vy, wx)
@@ -391,6 +398,16 @@ def _cross_const(a, b) -> np.ndarray:
     out[..., 0] = a[1] * b[..., 2] - a[2] * b[..., 1]
     out[..., 1] = a[2] * b[..., 0] - a[0] * b[..., 2]
     out[..., 2] = a[0] * b[..., 1] - a[1] * b[..., 0]
+    return out
+
+
+def _cross_rows(a, b) -> np.ndarray:
+    """(P,3,3) ``a[p, i] × b[p]`` for ``a`` (P,3,3) and ``b`` (P,3)."""
+    b = b[:, None, :]
+    out = np.empty(a.shape)
+    out[..., 0] = a[..., 1] * b[..., 2] - a[..., 2] * b[..., 1]
+    out[..., 1] = a[..., 2] * b[..., 0] - a[..., 0] * b[..., 2]
+    out[..., 2] = a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0]
     return out
 
 
