@@ -1,8 +1,12 @@
 """Benchmark: free flight (``flight``) — one wingbeat, and trim + Floquet per species.
 
 * one wingbeat of free flight of one insect (N fixed RK4 steps, 4N evaluations of both wings'
-  blade elements and the body equations): the median over repeats, for N = 32 (the CLI
-  default) and 64; target ≤ 50 ms;
+  blade elements and the body equations, ``FlightModel.rhs``: the fused evaluation,
+  flight/fused.py): the median over repeats, for N = 32 (the CLI default) and 64; target ≤ 10 ms
+  for N = 32 (the fruit fly beats in 4.6 ms: within about 2× of real time);
+* one evaluation of the right-hand side for one state, fused (``rhs``) and component by
+  component (``rhs_reference``, what the model evaluated before the fused path), median of
+  blocks of calls;
 * the same wingbeat for a batch of 25 states at once (about the monodromy's batch of 24), to show what
   batching buys;
 * trim (the mean-load guess, then shooting on the stroboscopic map with the two controls) plus
@@ -64,8 +68,18 @@ def main(argv=None) -> int:
         if args.skip_single:
             print(json.dumps(out, indent=1))
             return 0
-    out = {"one_wingbeat_s": {}, "one_wingbeat_batch25_s": {}, "trim_plus_floquet_s": {}}
+    out = {"one_wingbeat_s": {}, "one_wingbeat_batch25_s": {}, "rhs_call_s": {}, "trim_plus_floquet_s": {}}
     sp = load_species("drosophila")
+    m = FlightModel(sp, steps_per_wingbeat=args.steps)
+    X1 = m.state13(np.zeros((1, 8)))
+    for name, f, n in (("fused", m.rhs, 200), ("reference", m.rhs_reference, 50)):
+
+        def block(f=f, n=n):
+            for k in range(n):
+                f(k % m.n_phase, X1)
+
+        w, c = _median_time(block, args.repeats)
+        out["rhs_call_s"][name] = {"wall": w / n, "cpu": c / n}
     for N in sorted({args.steps, 64}):
         m = FlightModel(sp, steps_per_wingbeat=N)
         x1 = np.zeros((1, 8))
@@ -84,7 +98,10 @@ def main(argv=None) -> int:
         return 0
     for N, v in out["one_wingbeat_s"].items():
         b = out["one_wingbeat_batch25_s"][N]
-        print(f"one wingbeat, {N} RK4 steps: {v['wall'] * 1e3:.1f} ms wall, {v['cpu'] * 1e3:.1f} ms CPU (target 50 ms); batch of 25 states: {b['wall'] * 1e3:.1f} ms wall, {b['cpu'] * 1e3:.1f} ms CPU")
+        target = " (target 10 ms)" if int(N) == 32 else ""
+        print(f"one wingbeat, {N} RK4 steps: {v['wall'] * 1e3:.1f} ms wall, {v['cpu'] * 1e3:.1f} ms CPU{target}; batch of 25 states: {b['wall'] * 1e3:.1f} ms wall, {b['cpu'] * 1e3:.1f} ms CPU")
+    r = out["rhs_call_s"]
+    print(f"one right-hand side, one state: fused {r['fused']['wall'] * 1e6:.0f} us wall, {r['fused']['cpu'] * 1e6:.0f} us CPU; component by component {r['reference']['wall'] * 1e6:.0f} us wall, {r['reference']['cpu'] * 1e6:.0f} us CPU")
     for name, v in out["trim_plus_floquet_s"].items():
         print(f"{name}: trim + Floquet {v['total']:.2f} s wall, {v['cpu']:.2f} s CPU (trim {v['trim']:.2f} s; periodic to {v['periodicity_error']:.1e}) (target 10 s)")
     return 0

@@ -22,7 +22,6 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
-from scipy.optimize import root
 
 from robowing.flight.controls import CONTROL_NAMES, FlightControls
 from robowing.flight.floquet import FloquetResult, central_jacobian, floquet, monodromy, rk4_periods
@@ -101,6 +100,8 @@ def trim_mean_loads(model: FlightModel, free=("stroke_amplitude_rad", "mean_stro
     """Controls and pitch θ that zero the wingbeat-mean X, Z and M of the body held still.
 
     Returns (controls, θ, residual (3,) [X/mg, Z/mg, M/(mg R)])."""
+    from scipy.optimize import root  # here: importing scipy.optimize costs ~0.7 s, and only a trim needs it
+
     idx = _free_indices(free)
     c0 = model.controls.vector()
     W = model.mass_kg * model.species.g_m_s2
@@ -164,6 +165,8 @@ def trim(model: FlightModel, free=("stroke_amplitude_rad", "mean_stroke_rad"), t
     The hover is symmetric: the search runs over symmetric controls starting from the mean of
     ``model``'s two wings (``FlightControls.vector``); per-wing offsets are for what flies from it.
     """
+    from scipy.optimize import root
+
     idx = _free_indices(free)
     controls0, theta0, res0 = trim_mean_loads(model, free)
     scale = model.state_scales()

@@ -22,7 +22,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.optimize import linear_sum_assignment
 
 __all__ = ["LONGITUDINAL8", "LATERAL8", "mode_group", "mode_kind", "match_modes", "ModeRate", "fit_mode_rates", "identified_exponents"]
 
@@ -87,6 +86,8 @@ def match_modes(lam_a, vectors_a, lam_b, vectors_b, scales) -> tuple[np.ndarray,
     Qa = [_subspace(np.asarray(vectors_a), g, scales) for g in sa]
     Qb = [_subspace(np.asarray(vectors_b), g, scales) for g in sb]
     cos = np.array([[np.linalg.svd(qa.T @ qb, compute_uv=False)[0] for qb in Qb] for qa in Qa])
+    from scipy.optimize import linear_sum_assignment  # here: scipy.optimize costs ~0.7 s to import
+
     rows, cols = linear_sum_assignment(-cos)
     out = np.full(lam_a.size, -1)
     ov = np.zeros(lam_a.size)
