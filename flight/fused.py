@@ -107,13 +107,10 @@ class FusedTables:
     key: tuple
     sources: tuple
     L: np.ndarray | None
-    L_strips: np.ndarray | None
     flows: tuple
-    G: np.ndarray | None
-    Q: np.ndarray | None
-    Gg: np.ndarray | None
     T: np.ndarray
-    n_features: int
+    gravity: bool
+    lazy: dict
     tr_weights: np.ndarray | None
     rot_flow: int | None
     r: np.ndarray
@@ -245,14 +242,10 @@ def _build(model, kind: str, src: tuple) -> FusedTables:
             Gg = model.g_m_s2 * (Gg @ MinvT)
     else:
         Q = None if Qam is None else _compress(Qam)
-    Q = np.zeros((P, 49, 6)) if Q is None else Q
+    Q = np.zeros((P, 28, 6)) if Q is None else Q
     if Gg is not None:
-        Q[:, 0] += Gg[:, 2]  # R_BE's third row is e_z + (what the features hold)
+        Q[:, 0] += Gg[:, 2]  # R_BE's third row is e_z + (what the features hold); pair (0, 0) first
     T = np.concatenate([x for x in (Q, G, Gg) if x is not None], axis=1)
-    n_features = T.shape[1]
-    if kind == "rhs":  # columns: q̇ (4) then [V̇, ω̇] (6); the quaternion rate's 12 rows at the end
-        T = np.concatenate([np.zeros(T.shape[:2] + (4,)), T], axis=2)
-        T = np.concatenate([T, np.broadcast_to(np.concatenate([_TQD, np.zeros((12, 6))], axis=1), (P, 12, 10))], axis=1)
     c_rot = model.c_rot
     from robowing.rig.rotational import trailing_edge_rotational_coefficient
 
@@ -261,23 +254,16 @@ def _build(model, kind: str, src: tuple) -> FusedTables:
     slope = (model.wing.cop_chord_fraction_at_90deg - model.wing.cop_chord_fraction_at_0deg) / (np.pi / 2)
     N = r.size
     r12 = np.stack([np.ones_like(r), r])  # u = a + r b
-    L_strips = None
-    if L is not None:  # the strips' flow straight from z at a fixed phase: (P, 7, (4 nf + 2) N)
-        nf4 = 4 * len(flows)
-        L_strips = np.concatenate([(L[:, :, : 2 * nf4].reshape(P, 7, nf4, 2) @ r12).reshape(P, 7, nf4 * N), np.repeat(L[:, :, 2 * nf4 :], N, axis=2)], axis=2)
     per_strip = lambda x: np.broadcast_to(x, (1, 1, 2, N)).copy()  # noqa: E731  (the arrays' own shape for one state)
     return FusedTables(
         kind=kind,
         key=_key(model),
         sources=src,
         L=L,
-        L_strips=L_strips,
         flows=flows,
-        G=G,
-        Q=Q,
-        Gg=Gg,
         T=T,
-        n_features=n_features,
+        gravity=Gg is not None,
+        lazy={},
         tr_weights=None if all(f[2] == 1.0 for f in flows) else np.array([f[2] for f in flows])[None, :, None, None],
         rot_flow=next((i for i, f in enumerate(flows) if f[3]), None),
         r=r,
@@ -412,12 +398,11 @@ def _cross_rows(a, b) -> np.ndarray:
 
 
 def _compress(Q) -> np.ndarray:
-    """(P,49,6) on the products ``z_a z_b`` of quadratic forms (P,7,7,6): each pair a < b
-    once, on its upper entry (the lower one zero)."""
-    out = np.zeros(Q.shape)
-    out[:, _IU, _JU] = Q[:, _IU, _JU] + Q[:, _JU, _IU]
-    out[:, _IU[_IU == _JU], _IU[_IU == _JU]] *= 0.5
-    return out.reshape(Q.shape[0], 49, 6)
+    """(P,28,6) on the products ``z_a z_b`` (a ≤ b, :data:`QUAD_PAIRS`) of quadratic forms
+    (P,7,7,6)."""
+    out = Q[:, _IU, _JU] + Q[:, _JU, _IU]
+    out[:, _IU == _JU] *= 0.5
+    return out
 
 
 def _folded_coefficients(cs):
@@ -520,26 +505,54 @@ def _strip_sums(t: FusedTables, flow: np.ndarray, out: np.ndarray) -> None:
         np.matmul(buf.sum(axis=2).reshape(K, 6, N), t.r_sums, out=out.reshape(K, 6, 2))
 
 
-_NQ = 49
-_NS = 12
+def _scalar_tables(t: FusedTables) -> tuple:
+    """``(L_strips, T_full)`` for a phase index shared by the batch, built on first use (a model
+    whose rows are a stack of flights, ``ensemble.stacked_model``, never needs them):
+    ``L_strips`` (P, 7, (4 nf + 2) N) the strips' flow straight from z, ``T_full`` (P, n, c)
+    ``T`` on all 49 products ``z_a z_b`` (one outer product, the lower triangle zero) and, for
+    the rhs, the quaternion rate's 12 rows ``q_a ω_b`` and 4 columns in front."""
+    got = t.lazy.get("scalar")
+    if got is not None:
+        return got
+    P = t.T.shape[0]
+    L_strips = None
+    if t.L is not None:
+        nf4 = 4 * len(t.flows)
+        N = t.r.size
+        L_strips = np.concatenate([(t.L[:, :, : 2 * nf4].reshape(P, 7, nf4, 2) @ t.r12).reshape(P, 7, nf4 * N), np.repeat(t.L[:, :, 2 * nf4 :], N, axis=2)], axis=2)
+    n_in = t.T.shape[1] - 28 + 49
+    rhs = t.kind == "rhs"
+    T = np.zeros((P, n_in + (12 if rhs else 0), 10 if rhs else 6))
+    c = slice(4, 10) if rhs else slice(0, 6)
+    T[:, 7 * _IU + _JU, c] = t.T[:, :28]
+    T[:, 49:n_in, c] = t.T[:, 28:]
+    if rhs:
+        T[:, n_in:, :4] = _TQD
+    t.lazy["scalar"] = (L_strips, T)
+    return t.lazy["scalar"]
 
 
 def _features(t: FusedTables, z, j, scalar: bool, extra: int = 0) -> np.ndarray:
-    """(K, n_features + extra): the products ``z_a z_b`` of ``z = [1, V, ω]`` (K,7), the strip
-    sums, then room for the gravity's three and ``extra`` more."""
+    """(K, n): the products ``z_a z_b`` of ``z = [1, V, ω]`` (K,7) (all 49 for a shared phase,
+    else the 28 with a ≤ b), the strip sums, then room for gravity's three and ``extra`` more."""
     K = z.shape[0]
-    F = np.empty((K, t.n_features + extra))
-    np.multiply(z[:, :, None], z[:, None, :], out=F[:, :_NQ].reshape(K, 7, 7))
+    nq = 49 if scalar else 28
+    n_s = 12 if t.L is not None else 0
+    F = np.empty((K, nq + n_s + (3 if t.gravity else 0) + extra))
+    if scalar:
+        np.multiply(z[:, :, None], z[:, None, :], out=F[:, :49].reshape(K, 7, 7))
+    else:
+        np.multiply(z[:, _IU], z[:, _JU], out=F[:, :28])
     if t.L is not None:
         if scalar:
-            flow = (z @ t.L_strips[j]).reshape(K, -1, t.r.size)
+            flow = (z @ _scalar_tables(t)[0][j]).reshape(K, -1, t.r.size)
         else:
             lin = np.einsum("ka,kam->km", z, t.L[j])
             nf4 = 4 * len(t.flows)
             flow = np.empty((K, nf4 + 2, t.r.size))
             np.matmul(lin[:, : 2 * nf4].reshape(K, nf4, 2), t.r12, out=flow[:, :nf4])
             flow[:, nf4:] = lin[:, 2 * nf4 :, None]
-        _strip_sums(t, flow, F[:, _NQ : _NQ + _NS].reshape(K, 3, 2, 2))
+        _strip_sums(t, flow, F[:, nq : nq + 12].reshape(K, 3, 2, 2))
     return F
 
 
@@ -555,7 +568,7 @@ def fused_aero_wrench(model, j, V_body, omega_body) -> np.ndarray:
     z[:, 1:4], z[:, 4:7] = V, w
     scalar = np.ndim(j) == 0
     F = _features(t, z, j, scalar)
-    return F @ t.T[j] if scalar else np.einsum("ka,kab->kb", F, t.T[j])
+    return F @ _scalar_tables(t)[1][j] if scalar else np.einsum("ka,kab->kb", F, t.T[j])
 
 
 def fused_rhs(model, j, X) -> np.ndarray:
@@ -568,19 +581,22 @@ def fused_rhs(model, j, X) -> np.ndarray:
     z = np.empty((K, 7))
     z[:, 0] = 1.0
     z[:, 1:] = X[:, 7:13]
-    F = _features(t, z, j, scalar, 12)
     q = X[:, 3:7]
-    # q̇ = ½ q ⊗ (0, ω) on the products q_a ω_b: the tables' last 12 rows, columns 0–3
-    np.multiply(q[:, :, None], z[:, None, 4:7], out=F[:, -12:].reshape(K, 4, 3))
+    out = np.empty((K, 13))
+    F = _features(t, z, j, scalar, 12 if scalar else 0)
+    qw = F[:, -12:] if scalar else np.empty((K, 12))
+    # q̇ = ½ q ⊗ (0, ω) on the products q_a ω_b (in the shared-phase table's last 12 rows)
+    np.multiply(q[:, :, None], z[:, None, 4:7], out=qw.reshape(K, 4, 3))
     qq = q[:, :, None] * q[:, None, :]
     o = (qq.reshape(K, 16, 1) * z[:, None, 0:4]).reshape(K, 64) @ _TQY
     o /= o[:, 3:4]
-    out = np.empty((K, 13))
     np.add(o[:, 4:7], z[:, 1:4], out=out[:, :3])
-    if t.Gg is not None:
-        F[:, -15:-12] = o[:, :3]  # (R_BE's third row − e_z; e_z is in the tables' constant term)
+    if t.gravity:  # R_BE's third row − e_z (e_z is in the tables' constant term)
+        g0 = F.shape[1] - (15 if scalar else 3)
+        F[:, g0 : g0 + 3] = o[:, :3]
     if scalar:
-        np.matmul(F, t.T[j], out=out[:, 3:])
+        np.matmul(F, _scalar_tables(t)[1][j], out=out[:, 3:])
     else:
-        out[:, 3:] = np.einsum("ka,kab->kb", F, t.T[j])
+        out[:, 7:] = np.einsum("ka,kab->kb", F, t.T[j])
+        np.matmul(qw, _TQD, out=out[:, 3:7])
     return out
