@@ -14,27 +14,34 @@ body state enters. With ``z = [1, V, ω]`` (7,), V and ω the body's velocity an
   7-vectors a, b per wing, phase and component — four per wing and flow (``L``, (P, 7, M)). The
   hover induced flow and a frozen wake are phase-only offsets in a and b (``A`` and ``A + r B``
   in the wing frame), so each flow the components need is one more set of columns.
-* **Strip loads back to the body: linear in five strip sums per wing.** The strip wrench in W is
+* **Strip loads back to the body: linear in six strip sums per wing.** The strip wrench in W is
   ``(ΣF_x, 0, ΣF_z, Σ r F_z, −Σ d F_z, −Σ r F_x)`` (``rig.strip_loads``); rotated to B by R and
-  moved to O it is a fixed (phase-dependent) linear map ``G`` (P, 12, 6) of those sums.
-  (Its rows for ΣF_x, ΣF_z are the columns of ``L`` for u_c, u_n: the strip's velocity and its
-  force's lever are the same geometry.)
+  moved to O it is a fixed (phase-dependent) linear map of the sums of F_x, F_z, d F_z and their
+  r-moments. (Its rows for ΣF_x, ΣF_z are the columns of ``L`` for u_c, u_n: the strip's velocity
+  and its force's lever are the same geometry.)
 * **Added mass and the rigid-body terms: an exact quadratic in z.** The added-mass wrench
   (``rig.added_mass``) and the body equations' ``ω × V``, ``ω × (ω × S)``, ``ω × Jω``, ``2Cω``…
-  are polynomials of degree two in z at a fixed phase; their acceleration response
-  ``(M − G)⁻¹ (…)`` is read off ``rhs_reference`` itself by polarisation (28 evaluations per
-  phase, at the states' scales) into ``Q`` (P, 28, 6) on the 28 products ``z_a z_b`` (a ≤ b).
-  Gravity (``m g_B``, ``S × g_B``) is linear in ``g_B``, the third row of ``R_BE`` (``Gg``,
-  (P, 3, 6)).
+  are polynomials of degree two in z at a fixed phase. :func:`_quadratic_loads` writes them out
+  term by term as quadratic forms (7×7 per output; products of the affine forms above), a
+  second formulation of the rig's ``added_mass_wrench`` and the reference's body equations.
+* **Gravity** (``m g_B``, ``S × g_B``) is linear in ``g_B``, the third row of ``R_BE``.
 
-What stays per call is the nonlinear part only — speed, angle of attack, the coefficient set's
-``lift_drag``, the centre of pressure, the rotational coefficient's edge switch — on one
-(K, flows, 2 wings, N strips) array, plus a handful of matrix products. The tables are built
-lazily on first use and cached on the model, keyed by everything they read (components, induced
-velocity, the phase tables and the frozen wake, compared by identity), so a model whose fields
-are replaced (``ensemble.stacked_model``, ``FlightModel._still_body_induced_velocity``) gets new
-ones. A per-row phase index (the ensemble's stacked tables, a Jacobian over phases) gathers the
-tables row by row.
+Every load is then linear in one feature vector per state — the 28 products ``z_a z_b``, the
+strip sums, ``g_B`` — and the acceleration is that vector times one table ``T[j]`` with
+``(M − G)⁻¹`` folded in. What stays per call is the nonlinear part only — speed, angle of attack,
+the coefficient set's ``C_L``, ``C_D``, the centre of pressure, the rotational coefficient's edge
+switch — on whole (K, flows, 2 wings, N strips) arrays, plus a handful of matrix products: ~50
+numpy calls instead of ~400. The tables are built on first use and cached on the model, keyed by
+what they read (components, induced velocity, the phase tables, the mass matrix and the frozen
+wake, compared by identity), so a model whose fields are replaced (``ensemble.stacked_model``'s
+copies, ``FlightModel._still_body_induced_velocity``) gets new ones. A per-row phase index (the
+ensemble's stacked flights, a Jacobian over phases) gathers compact tables row by row; a phase
+shared by the batch (every RK4 stage) uses the forms built for it (:func:`_scalar_tables`).
+
+Nothing is fused away: ``aero_wrench(per_component=True)`` and the reference path stay, and every
+feature (``--aero``, the induced flow, ``--wake frozen``, ``--kinematics measured``,
+``--wing-shape``, stacked controls) runs through the fused path; a coefficient set other than the
+two written out here (:func:`_folded_coefficients`) is called through its own ``lift_drag``.
 
 The result equals ``rhs_reference`` / ``aero_wrench_reference`` to rounding
 (tests/test_flight_fused.py: ≤ 1e-12 of each wrench's and acceleration's scale on random states,
@@ -91,16 +98,18 @@ for (a, b, row, sgn) in (
 class FusedTables:
     """One model's tables for the fused evaluation (module docstring), P the model's table rows.
 
-    ``L`` (P, 7, M) the affine flow coefficients: columns ``((f·2 + c)·2 + t)·2 + s`` for flow f,
-    component c (0: u_c, 1: −u_n), term t (0: a, 1: b, the part times r), side s
-    (``kinematics.trajectory.SIDES``), then 2 columns ``α̇ = −ω_W,y`` per side; ``flows`` each
-    flow's weight in the translational sum (+1, −1 or 0) and whether the rotational force reads
-    it; ``G`` (P, 12, 6) strip sums ``(q·2 + s)·2 + m`` (q: F_x, F_z, d F_z; m: Σ, Σ r) to the
-    wrench about O in B, or (``kind`` "rhs") to the acceleration ``(M − G)⁻¹`` of it; ``Q``
-    (P, 28, 6) on ``z_a z_b`` (:data:`QUAD_PAIRS`): the added-mass wrench (kind "aero") or the
-    acceleration of the added mass and rigid-body terms ("rhs"); ``Gg`` (P, 3, 6) the
-    acceleration per unit third row of R_BE (g included; "rhs" only, None without gravity).
-    ``sources``: what the tables were built from, for the cache's identity check.
+    ``L`` (P, 7, M) the affine flow coefficients (None without strip components): columns
+    ``((f·2 + c)·2 + s)·2 + t`` for flow f, component c (0: −u_n, 1: u_c), side s
+    (``kinematics.trajectory.SIDES``), term t (0: a, 1: b, the part times r), then 2 columns
+    ``α̇ = −ω_W,y`` per side; ``flows`` per flow ``(induced, wake, weight in the translational
+    sum: +1, −1 or 0, read by the rotational force)``; ``T`` (P, 28 [+ 12] [+ 3], 6) from the
+    features — the products ``z_a z_b`` (:data:`QUAD_PAIRS`), the strip sums ``(q·2 + s)·2 + m``
+    (q: F_x, F_z, d F_z; m: Σ, Σ r), the third row of R_BE less e_z (with ``gravity``) — to the
+    aerodynamic wrench about O in B [N, N·m] (``kind`` "aero": the added mass and the strips) or
+    to the body's acceleration [V̇, ω̇] in B [m/s², rad/s²] ("rhs": ``(M − G)⁻¹`` of the
+    aerodynamic, rigid-body and gravity loads). ``lazy``: the shared-phase forms
+    (:func:`_scalar_tables`); ``sources``, ``key``: what the tables were built from, for the
+    cache's checks; the rest are per-strip constants (N,) or (1, 1, 2, N) [SI].
     """
 
     kind: str
