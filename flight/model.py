@@ -367,6 +367,12 @@ class FlightModel:
         if "induced_flow" in self.components:
             self.induced_velocity_m_s = self._still_body_induced_velocity() if induced_velocity_m_s is None else float(induced_velocity_m_s)
 
+    def __getstate__(self) -> dict:
+        # The fused tables (flight.fused) are a cache, rebuilt on first use: not sent to a worker.
+        state = self.__dict__.copy()
+        state.pop("_fused_cache", None)
+        return state
+
     # -- construction helpers -----------------------------------------------------------------
     def with_controls(self, controls: FlightControls) -> "FlightModel":
         """The same insect and settings under other controls (the body is kept)."""

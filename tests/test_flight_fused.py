@@ -154,3 +154,16 @@ def test_fused_path_flies_the_same_wingbeat_as_the_reference(fly):
     a = rk4_periods(m.rhs, X0, m.period_s, m.steps_per_wingbeat, 1, normalise_quaternions)
     b = rk4_periods(m.rhs_reference, X0, m.period_s, m.steps_per_wingbeat, 1, normalise_quaternions)
     assert np.max(np.abs(a - b)[0, 3:] / np.maximum(np.abs(b[0, 3:]), 1e-3)) < 1e-10
+
+
+def test_a_flown_model_pickles_for_the_ensemble_workers(fly):
+    """fly_ensemble(workers > 1) sends the trimmed model to other processes: its fused tables
+    (a cache holding functions) stay behind and are rebuilt there."""
+    import pickle
+
+    m = FlightModel(fly, steps_per_wingbeat=8, n_strips=12)
+    X = _random_states(m, 2, 16)
+    a = m.rhs(1, X)
+    m2 = pickle.loads(pickle.dumps(m))
+    assert "_fused_cache" not in m2.__dict__
+    np.testing.assert_array_equal(m2.rhs(1, X), a)
