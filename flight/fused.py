@@ -415,8 +415,9 @@ def _compress(Q) -> np.ndarray:
 
 
 def _folded_coefficients(cs):
-    """``(folded, sign) -> (C_L, C_D)`` for the coefficient sets of ``rig.coefficients`` whose
-    fits are written out here on the folded angle (``rig.coefficients._fold``), with numpy's
+    """``(|off|, sign) -> (C_L, C_D)`` for the coefficient sets of ``rig.coefficients`` whose
+    fits are written out here on the folded angle ``π/2 − |off|`` (``rig.coefficients._fold``:
+    ``off = π/2 − |α|``, ``sign`` the lift's), with numpy's
     sine and cosine (on the ~80 strips of a call they cost less than ``kinematics.trig.sin_cos``,
     which pays off on the rig's long arrays; they agree to a few units in the last place); None
     for any other set (its own ``lift_drag`` is called). tests/test_flight_fused.py checks both
@@ -425,15 +426,17 @@ def _folded_coefficients(cs):
 
     if type(cs) is Dickinson1999:
 
-        def dickinson(folded, sign):  # C_L = 0.225 + 1.58 sin(2.13 α − 7.20°), C_D = 1.92 − 1.55 cos(2.04 α − 9.82°)
-            cl = np.multiply(folded, 2.13)
-            cl -= _CL_SHIFT
+        cl0, cd0 = 2.13 * (0.5 * np.pi) - _CL_SHIFT, 2.04 * (0.5 * np.pi) - _CD_SHIFT
+
+        def dickinson(a_off, sign):  # C_L = 0.225 + 1.58 sin(2.13 α − 7.20°), C_D = 1.92 − 1.55 cos(2.04 α − 9.82°)
+            cl = np.multiply(a_off, -2.13)
+            cl += cl0
             np.sin(cl, out=cl)
             cl *= 1.58
             cl += 0.225
             cl *= sign
-            cd = np.multiply(folded, 2.04)
-            cd -= _CD_SHIFT
+            cd = np.multiply(a_off, -2.04)
+            cd += cd0
             np.cos(cd, out=cd)
             cd *= -1.55
             cd += 1.92
@@ -443,8 +446,8 @@ def _folded_coefficients(cs):
     if type(cs) is HelmboldBlasius:
         a, cf = cs.lift_slope_rad, cs.friction_drag
 
-        def helmbold(folded, sign):  # C_L = a sin α cos α, C_D = a sin² α + C_f cos² α
-            sn, cn = np.sin(folded), np.cos(folded)
+        def helmbold(a_off, sign):  # C_L = a sin α cos α, C_D = a sin² α + C_f cos² α
+            sn, cn = np.cos(a_off), np.sin(a_off)  # of the folded angle π/2 − |off|
             return sign * (a * sn * cn), a * sn * sn + cf * cn * cn
 
         return helmbold
@@ -474,11 +477,10 @@ def _strip_sums(t: FusedTables, flow: np.ndarray, out: np.ndarray) -> None:
     np.subtract(t.cop_const_chord, d, out=d)
     d *= s_off
     np.subtract(t.x0_half_chord, d, out=d)
-    if t.coefficients is not None:
-        folded = np.subtract(0.5 * np.pi, a_off, out=a_off)
+    if t.coefficients is not None:  # on the folded angle π/2 − |off| (rig.coefficients._fold)
         sign = np.copysign(1.0, alpha)
         sign *= s_off
-        cl, cd = t.coefficients(folded, sign)
+        cl, cd = t.coefficients(a_off, sign)
     else:
         cl, cd = t.cs.lift_drag(alpha)
     k = speed * t.k_tr

@@ -51,6 +51,7 @@ from robowing.kinematics.config import InputError, require_choice, require_range
 from robowing.kinematics.frames import euler_to_quat, quat_to_euler, quat_to_matrix
 from robowing.kinematics.trajectory import SIDES, wing_frames
 from robowing.flight.controls import FlightControls
+from robowing.flight.fused import fused_aero_wrench, fused_rhs
 from robowing.rig import reynolds
 from robowing.rig.added_mass import added_mass_wrench
 from robowing.rig.blade import BladeMotion
@@ -436,8 +437,6 @@ class FlightModel:
         """
         if per_component:
             return self.aero_wrench_reference(j, V_body, omega_body, per_component=True)
-        from robowing.flight.fused import fused_aero_wrench
-
         return fused_aero_wrench(self, j, V_body, omega_body)
 
     def aero_wrench_reference(self, j, V_body, omega_body, per_component: bool = False, components=None, wake=None):
@@ -517,8 +516,6 @@ class FlightModel:
         Evaluated by the fused path (``flight.fused``: both wings' strips in one set of array
         operations, from tables built once per model), equal to :meth:`rhs_reference` to
         rounding (tests/test_flight_fused.py)."""
-        from robowing.flight.fused import fused_rhs
-
         return fused_rhs(self, j, X)
 
     def rhs_reference(self, j, X, components=None, gravity: bool = True, wake=None) -> np.ndarray:

@@ -138,8 +138,7 @@ def test_folded_coefficient_kernels_equal_the_coefficient_sets(name):
     assert kernel is not None
     alpha = np.concatenate([np.linspace(-np.pi, np.pi, 2001), [0.0, -0.0, np.pi / 2, -np.pi / 2, np.pi, -np.pi]])
     off = np.pi / 2 - np.abs(alpha)
-    folded, sign = np.pi / 2 - np.abs(off), np.copysign(1.0, alpha) * np.sign(off)
-    cl_k, cd_k = kernel(folded, sign)
+    cl_k, cd_k = kernel(np.abs(off), np.copysign(1.0, alpha) * np.sign(off))
     cl, cd = cs.lift_drag(alpha)
     assert np.max(np.abs(cl_k - cl)) < 1e-14 and np.max(np.abs(cd_k - cd)) < 1e-14
 
