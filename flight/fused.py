@@ -59,15 +59,12 @@ from robowing.kinematics.trajectory import SIDES
 
 __all__ = ["FusedTables", "fused_tables", "fused_rhs", "fused_aero_wrench", "QUAD_PAIRS"]
 
-#: The products ``z_a z_b`` (a ≤ b) of ``z = [1, V, ω]`` a quadratic form is reduced to (the
-#: tables hold them on the 49 products ``z_a z_b``, the lower triangle zero: one outer product).
+#: The 28 products ``z_a z_b`` (a ≤ b) of ``z = [1, V, ω]`` the quadratic forms act on.
 QUAD_PAIRS = np.triu_indices(7)
 _IU, _JU = QUAD_PAIRS
 
 # R_BE of a quaternion q (w, x, y, z) (kinematics.frames.quat_to_matrix, which normalises it):
-# R = I + Σ T[ab] q_a q_b / |q|². On the products q_a q_b y_c, y = [1, V], one matrix product gives
-# R_BE's third row less e_z (columns 0–2; gravity's direction in B), |q|² (column 3) and R_BE V
-# less V (columns 4–6; the velocity of O in E), each of the first and last over |q|².
+# R = I + Σ T[ab] q_a q_b / |q|², T (16, 9) row-major.
 _W, _X, _Y, _Z = range(4)
 _TQ = np.zeros((16, 9))
 for (a, b, row, sgn) in (
@@ -76,13 +73,6 @@ for (a, b, row, sgn) in (
     (_X, _Z, 6, 2), (_W, _Y, 6, -2), (_Y, _Z, 7, 2), (_W, _X, 7, 2), (_X, _X, 8, -2), (_Y, _Y, 8, -2),
 ):  # fmt: skip
     _TQ[4 * a + b, row] += sgn
-_TQY = np.zeros((16, 4, 7))
-_TQY[:, 0, 0:3] = _TQ[:, 6:9]
-_TQY[[0, 5, 10, 15], 0, 3] = 1.0
-for i in range(3):
-    for c in range(3):
-        _TQY[:, 1 + c, 4 + i] = _TQ[:, 3 * i + c]
-_TQY = _TQY.reshape(64, 7)
 # q̇ = ½ q ⊗ (0, ω): the quaternion rate of FlightModel.rhs_reference, on the products q_a ω_b.
 _TQD = np.zeros((12, 4))
 for (a, b, row, sgn) in (
@@ -519,9 +509,8 @@ def _strip_sums(t: FusedTables, flow: np.ndarray, out: np.ndarray) -> None:
 def _scalar_tables(t: FusedTables) -> tuple:
     """``(L_strips, T_full)`` for a phase index shared by the batch, built on first use (a model
     whose rows are a stack of flights, ``ensemble.stacked_model``, never needs them):
-    ``L_strips`` (P, 7, (4 nf + 2) N) the strips' flow straight from z, ``T_full`` (P, n, c)
-    ``T`` on all 49 products ``z_a z_b`` (one outer product, the lower triangle zero) and, for
-    the rhs, the quaternion rate's 12 rows ``q_a ω_b`` and 4 columns in front."""
+    ``L_strips`` (P, 7, (4 nf + 2) N) the strips' flow straight from z; ``T_full`` ``T`` with,
+    for the rhs, the quaternion rate's 12 rows ``q_a ω_b`` and 4 columns in front."""
     got = t.lazy.get("scalar")
     if got is not None:
         return got
@@ -531,30 +520,42 @@ def _scalar_tables(t: FusedTables) -> tuple:
         nf4 = 4 * len(t.flows)
         N = t.r.size
         L_strips = np.concatenate([(t.L[:, :, : 2 * nf4].reshape(P, 7, nf4, 2) @ t.r12).reshape(P, 7, nf4 * N), np.repeat(t.L[:, :, 2 * nf4 :], N, axis=2)], axis=2)
-    n_in = t.T.shape[1] - 28 + 49
-    rhs = t.kind == "rhs"
-    T = np.zeros((P, n_in + (12 if rhs else 0), 10 if rhs else 6))
-    c = slice(4, 10) if rhs else slice(0, 6)
-    T[:, 7 * _IU + _JU, c] = t.T[:, :28]
-    T[:, 49:n_in, c] = t.T[:, 28:]
-    if rhs:
-        T[:, n_in:, :4] = _TQD
+    T = t.T
+    if t.kind == "rhs":
+        n = T.shape[1]
+        T = np.zeros((P, n + 12, 10))
+        T[:, :n, 4:] = t.T
+        T[:, n:, :4] = _TQD
     t.lazy["scalar"] = (L_strips, T)
     return t.lazy["scalar"]
 
 
-def _features(t: FusedTables, z, j, scalar: bool, extra: int = 0) -> np.ndarray:
-    """(K, n): the products ``z_a z_b`` of ``z = [1, V, ω]`` (K,7) (all 49 for a shared phase,
-    else the 28 with a ≤ b), the strip sums, then room for gravity's three and ``extra`` more."""
-    K = z.shape[0]
-    nq = 49 if scalar else 28
-    n_s = 12 if t.L is not None else 0
-    F = np.empty((K, nq + n_s + (3 if t.gravity else 0) + extra))
-    if scalar:
-        np.multiply(z[:, :, None], z[:, None, :], out=F[:, :49].reshape(K, 7, 7))
-    else:
-        np.multiply(z[:, _IU], z[:, _JU], out=F[:, :28])
+# The 28 products z_a z_b (a ≤ b, QUAD_PAIRS' order) are 1, z_1..z_6 and the 21 products of
+# (V, ω) with a ≤ b: taken from the state's columns 7–12.
+_I6, _J6 = np.triu_indices(6)
+_XI, _XJ = 7 + _I6, 7 + _J6
+# |q|² and the products q_a q_b (a ≤ b) of R_BE (``_TQ`` folded onto them): columns 0–8 R_BE − I
+# (row-major) times |q|², column 9 |q|².
+_I4, _J4 = np.triu_indices(4)
+_TQ10 = np.zeros((10, 10))
+for _k, (_a, _b) in enumerate(zip(_I4, _J4)):
+    _TQ10[_k, :9] = _TQ[4 * _a + _b] + (_TQ[4 * _b + _a] if _a != _b else 0.0)
+    _TQ10[_k, 9] = 1.0 if _a == _b else 0.0
+_QI, _QJ = 3 + _I4, 3 + _J4
+# q̇'s 12 products q_a ω_b (``_TQD``'s rows)
+_QWI, _QWJ = 3 + np.repeat(np.arange(4), 3), 10 + np.tile(np.arange(3), 4)
+
+
+def _features(t: FusedTables, X, j, scalar: bool, extra: int = 0) -> np.ndarray:
+    """(K, n): the 28 products ``z_a z_b`` of ``z = [1, V, ω]`` from the states ``X`` (K,13)
+    (only columns 7–12 read), the strip sums, then room for gravity's three and ``extra`` more."""
+    K = X.shape[0]
+    F = np.empty((K, t.T.shape[1] + extra))
+    F[:, 0] = 1.0
+    F[:, 1:7] = X[:, 7:13]
+    np.multiply(X.take(_XI, axis=1), X.take(_XJ, axis=1), out=F[:, 7:28])
     if t.L is not None:
+        z = F[:, :7]
         if scalar:
             flow = (z @ _scalar_tables(t)[0][j]).reshape(K, -1, t.r.size)
         else:
@@ -563,7 +564,7 @@ def _features(t: FusedTables, z, j, scalar: bool, extra: int = 0) -> np.ndarray:
             flow = np.empty((K, nf4 + 2, t.r.size))
             np.matmul(lin[:, : 2 * nf4].reshape(K, nf4, 2), t.r12, out=flow[:, :nf4])
             flow[:, nf4:] = lin[:, 2 * nf4 :, None]
-        _strip_sums(t, flow, F[:, nq : nq + 12].reshape(K, 3, 2, 2))
+        _strip_sums(t, flow, F[:, 28:40].reshape(K, 3, 2, 2))
     return F
 
 
@@ -574,12 +575,11 @@ def fused_aero_wrench(model, j, V_body, omega_body) -> np.ndarray:
     V = np.atleast_2d(np.asarray(V_body, dtype=float))
     w = np.atleast_2d(np.asarray(omega_body, dtype=float))
     K = max(V.shape[0], w.shape[0], np.size(j))
-    z = np.empty((K, 7))
-    z[:, 0] = 1.0
-    z[:, 1:4], z[:, 4:7] = V, w
+    X = np.zeros((K, 13))
+    X[:, 7:10], X[:, 10:13] = V, w
     scalar = np.ndim(j) == 0
-    F = _features(t, z, j, scalar)
-    return F @ _scalar_tables(t)[1][j] if scalar else np.einsum("ka,kab->kb", F, t.T[j])
+    F = _features(t, X, j, scalar)
+    return F @ t.T[j] if scalar else np.einsum("ka,kab->kb", F, t.T[j])
 
 
 def fused_rhs(model, j, X) -> np.ndarray:
@@ -589,25 +589,24 @@ def fused_rhs(model, j, X) -> np.ndarray:
         X = np.atleast_2d(X)
     K = X.shape[0]
     scalar = isinstance(j, (int, np.integer))
-    z = np.empty((K, 7))
-    z[:, 0] = 1.0
-    z[:, 1:] = X[:, 7:13]
-    q = X[:, 3:7]
     out = np.empty((K, 13))
-    F = _features(t, z, j, scalar, 12 if scalar else 0)
-    qw = F[:, -12:] if scalar else np.empty((K, 12))
-    # q̇ = ½ q ⊗ (0, ω) on the products q_a ω_b (in the shared-phase table's last 12 rows)
-    np.multiply(q[:, :, None], z[:, None, 4:7], out=qw.reshape(K, 4, 3))
-    qq = q[:, :, None] * q[:, None, :]
-    o = (qq.reshape(K, 16, 1) * z[:, None, 0:4]).reshape(K, 64) @ _TQY
-    o /= o[:, 3:4]
-    np.add(o[:, 4:7], z[:, 1:4], out=out[:, :3])
-    if t.gravity:  # R_BE's third row − e_z (e_z is in the tables' constant term)
-        g0 = F.shape[1] - (15 if scalar else 3)
-        F[:, g0 : g0 + 3] = o[:, :3]
+    F = _features(t, X, j, scalar, 12 if scalar else 0)
+    # R_BE of the (not yet renormalised) quaternion, kinematics.frames.quat_to_matrix's
+    o = X.take(_QI, axis=1)
+    o *= X.take(_QJ, axis=1)
+    o = o @ _TQ10
+    R = o[:, :9]
+    R /= o[:, 9:10]  # R_BE − I
+    if t.gravity:  # its third row (less e_z, which is in the tables' constant term)
+        g0 = 40 if t.L is not None else 28
+        F[:, g0 : g0 + 3] = R[:, 6:9]
+    pos = np.matmul(R.reshape(K, 3, 3), X[:, 7:10, None])[:, :, 0]
+    np.add(pos, X[:, 7:10], out=out[:, :3])
     if scalar:
+        # q̇ = ½ q ⊗ (0, ω) on the products q_a ω_b (the shared-phase table's last 12 rows)
+        np.multiply(X.take(_QWI, axis=1), X.take(_QWJ, axis=1), out=F[:, -12:])
         np.matmul(F, _scalar_tables(t)[1][j], out=out[:, 3:])
     else:
         out[:, 7:] = np.einsum("ka,kab->kb", F, t.T[j])
-        np.matmul(qw, _TQD, out=out[:, 3:7])
+        np.matmul(X.take(_QWI, axis=1) * X.take(_QWJ, axis=1), _TQD, out=out[:, 3:7])
     return out
