@@ -433,11 +433,19 @@ class FlightModel:
 
         Evaluated by the fused path (``flight.fused``), equal to :meth:`aero_wrench_reference`
         to rounding. With ``per_component``: a dict component -> (K,6) as well (the reference
-        path, which keeps the components apart).
+        path, which keeps the components apart); so too a model whose tables stack many flights'
+        controls (:meth:`uses_fused`).
         """
-        if per_component:
-            return self.aero_wrench_reference(j, V_body, omega_body, per_component=True)
+        if per_component or not self.uses_fused():
+            return self.aero_wrench_reference(j, V_body, omega_body, per_component=per_component)
         return fused_aero_wrench(self, j, V_body, omega_body)
+
+    def uses_fused(self) -> bool:
+        """Whether :meth:`rhs` and :meth:`aero_wrench` take the fused path: yes, unless the
+        phase tables hold more than one wingbeat's rows (``ensemble.stacked_model``: a row block
+        per flight's controls), where the fused tables, built per row, would cost more time and
+        memory than they save over the few wingbeats each stack is flown."""
+        return self._R.shape[1] == self.n_phase
 
     def aero_wrench_reference(self, j, V_body, omega_body, per_component: bool = False, components=None, wake=None):
         """:meth:`aero_wrench` component by component: each wing's ``BladeMotion`` built from the
@@ -515,7 +523,9 @@ class FlightModel:
 
         Evaluated by the fused path (``flight.fused``: both wings' strips in one set of array
         operations, from tables built once per model), equal to :meth:`rhs_reference` to
-        rounding (tests/test_flight_fused.py)."""
+        rounding (tests/test_flight_fused.py); the reference where :meth:`uses_fused` says no."""
+        if self._R.shape[1] != self.n_phase:
+            return self.rhs_reference(j, X)
         return fused_rhs(self, j, X)
 
     def rhs_reference(self, j, X, components=None, gravity: bool = True, wake=None) -> np.ndarray:

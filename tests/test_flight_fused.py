@@ -108,14 +108,22 @@ def test_fused_rhs_equals_reference_for_measured_kinematics_and_a_wing_outline()
 
 
 def test_fused_rhs_equals_reference_on_stacked_controls(fly):
-    """The ensemble's stacked tables (one row block per set of controls, a phase per row)."""
+    """The ensemble's stacked tables (one row block per set of controls, a phase per row): the
+    model flies them by the reference path (``FlightModel.uses_fused``); the fused functions
+    give the same there too."""
+    from robowing.flight.fused import fused_aero_wrench, fused_rhs
+
     m = FlightModel(fly, steps_per_wingbeat=8, n_strips=16)
     c0 = m.controls
     controls = [c0, c0.with_offsets(right={"stroke_amplitude_rad": 0.05}), c0.with_offsets(left={"alpha_mid_rad": -0.04})]
     ms, base = stacked_model(m, controls)
+    assert m.uses_fused() and not ms.uses_fused()
     X = _random_states(m, 3, 12)
     for j in (0, 5):
-        _assert_close(ms.rhs(base + j, X), ms.rhs_reference(base + j, X), f"stacked rhs at phase {j}")
+        ref = ms.rhs_reference(base + j, X)
+        np.testing.assert_array_equal(ms.rhs(base + j, X), ref)
+        _assert_close(fused_rhs(ms, base + j, X), ref, f"stacked rhs at phase {j}")
+        _assert_close(fused_aero_wrench(ms, base + j, X[:, 7:10], X[:, 10:13]), ms.aero_wrench_reference(base + j, X[:, 7:10], X[:, 10:13]), f"stacked aero wrench at phase {j}")
     # the copy builds its own tables; the original's are untouched
     X1 = _random_states(m, 2, 13)
     _assert_close(m.rhs(3, X1), m.rhs_reference(3, X1), "the original model after stacking")
