@@ -575,11 +575,22 @@ def fused_aero_wrench(model, j, V_body, omega_body) -> np.ndarray:
     V = np.atleast_2d(np.asarray(V_body, dtype=float))
     w = np.atleast_2d(np.asarray(omega_body, dtype=float))
     K = max(V.shape[0], w.shape[0], np.size(j))
+    V, w = np.broadcast_to(V, (K, 3)), np.broadcast_to(w, (K, 3))
     X = np.zeros((K, 13))
     X[:, 7:10], X[:, 10:13] = V, w
     scalar = np.ndim(j) == 0
+    if K > CHUNK:
+        jj = j if scalar else np.broadcast_to(j, (K,))
+        return np.concatenate([fused_aero_wrench(model, jj if scalar else jj[a : a + CHUNK], V[a : a + CHUNK], w[a : a + CHUNK]) for a in range(0, K, CHUNK)])
     F = _features(t, X, j, scalar)
     return F @ t.T[j] if scalar else np.einsum("ka,kab->kb", F, t.T[j])
+
+
+#: States per pass: a larger batch goes in blocks of this many, so that each pass's (K, 2, N)
+#: temporaries stay small (~40 kB: in cache and below the allocator's mmap threshold); measured
+#: in benchmarks/bench_flight.py's ensemble, where one pass over 256 states was slower than the
+#: component-wise path.
+CHUNK = 32
 
 
 def fused_rhs(model, j, X) -> np.ndarray:
@@ -589,6 +600,12 @@ def fused_rhs(model, j, X) -> np.ndarray:
         X = np.atleast_2d(X)
     K = X.shape[0]
     scalar = isinstance(j, (int, np.integer))
+    if K > CHUNK:
+        out = np.empty((K, 13))
+        jj = j if scalar else np.broadcast_to(j, (K,))
+        for a in range(0, K, CHUNK):
+            out[a : a + CHUNK] = fused_rhs(model, jj if scalar else jj[a : a + CHUNK], X[a : a + CHUNK])
+        return out
     out = np.empty((K, 13))
     F = _features(t, X, j, scalar, 12 if scalar else 0)
     # R_BE of the (not yet renormalised) quaternion, kinematics.frames.quat_to_matrix's

@@ -129,6 +129,19 @@ def test_fused_rhs_equals_reference_on_stacked_controls(fly):
     _assert_close(m.rhs(3, X1), m.rhs_reference(3, X1), "the original model after stacking")
 
 
+def test_fused_rhs_equals_reference_on_a_batch_larger_than_a_pass(fly):
+    """A batch over ``fused.CHUNK`` states goes in blocks: the same numbers, shared phase or one per row."""
+    from robowing.flight.fused import CHUNK
+
+    m = FlightModel(fly, steps_per_wingbeat=8, n_strips=12)
+    K = 2 * CHUNK + 3
+    X = _random_states(m, K, 17)
+    jj = np.random.default_rng(18).integers(0, m.n_phase, K)
+    _assert_close(m.rhs(4, X), m.rhs_reference(4, X), "rhs, a large batch")
+    _assert_close(m.rhs(jj, X), m.rhs_reference(jj, X), "rhs, a large batch, a phase per row")
+    _assert_close(m.aero_wrench(jj, X[:, 7:10], X[:, 10:13]), m.aero_wrench_reference(jj, X[:, 7:10], X[:, 10:13]), "aero wrench, a large batch")
+
+
 def test_fused_tables_follow_a_changed_induced_velocity(fly):
     m = FlightModel(fly, steps_per_wingbeat=8, n_strips=12, aero_model="helmbold_momentum")
     X = _random_states(m, 3, 14)
