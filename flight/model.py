@@ -447,13 +447,10 @@ class FlightModel:
         memory than they save over the few wingbeats each stack is flown."""
         return self._R.shape[1] == self.n_phase
 
-    def aero_wrench_reference(self, j, V_body, omega_body, per_component: bool = False, components=None, wake=None):
+    def aero_wrench_reference(self, j, V_body, omega_body, per_component: bool = False):
         """:meth:`aero_wrench` component by component: each wing's ``BladeMotion`` built from the
         state and the rig's force functions called one by one (the formulation the fused path is
-        checked against). ``components``: a subset of the model's to evaluate (None: all);
-        ``wake`` False: without the frozen wake (None: with it if the model has one)."""
-        comps = self.components if components is None else tuple(components)
-        use_wake = self.wake_flow is not None if wake is None else bool(wake) and self.wake_flow is not None
+        checked against)."""
         V = np.atleast_2d(V_body)
         w = np.atleast_2d(omega_body)
         K = V.shape[0]
@@ -474,13 +471,12 @@ class FlightModel:
             return np.matmul(np.broadcast_to(x, (2, K, 3))[..., None, :], R)[..., 0, :].reshape(2 * K, 3)
 
         bm = BladeMotion(to_wing(v_H), to_wing(a_H), to_wing(omega), to_wing(omega_dot), self.strips.r_m, self.strips.chord_m, self.strips.width_m, self.x0_hat)
-        # (the strips' flow only where a component reads it: the added mass alone does not)
-        flow = strip_flow(bm, *bm.axis_flow(), self.wing.cop_chord_fraction) if set(comps) - {"added_mass"} or use_wake else None
+        flow = strip_flow(bm, *bm.axis_flow(), self.wing.cop_chord_fraction)
         parts = {}
-        induced = "induced_flow" in comps
-        if "translational" in comps or use_wake or induced:
+        induced = "induced_flow" in self.components
+        if "translational" in self.components or self.wake_flow is not None or induced:
             w_tr = translational_wrench(bm, flow, self.rho, self.cs)
-            if "translational" in comps:
+            if "translational" in self.components:
                 parts["translational"] = w_tr
             wake_flow_in, w_base = flow, w_tr
             if induced:
@@ -489,13 +485,13 @@ class FlightModel:
                 A_in = to_wing(self.induced_velocity_m_s * self._stroke_normal_B)
                 parts["induced_flow"], wake_flow_in = induced_flow_wrench(bm, flow, A_in, self.rho, self.cs, self.wing.cop_chord_fraction, w_tr)
                 w_base = w_tr + parts["induced_flow"]
-            if use_wake:
+            if self.wake_flow is not None:
                 AB = [np.stack([self.wake_flow[s][k][j] for s in SIDES]) for k in (0, 1)]  # (2,[K],3)
                 A, B = (np.broadcast_to(x[:, None] if scalar else x, (2, K, 3)).reshape(2 * K, 3) for x in AB)
                 parts["wake"] = wake_wrench(bm, wake_flow_in, (A, B), self.rho, self.cs, self.wing.cop_chord_fraction, w_base)
-        if "rotational" in comps:
+        if "rotational" in self.components:
             parts["rotational"] = rotational_wrench(bm, flow, self.rho, self.c_rot)
-        if "added_mass" in comps:
+        if "added_mass" in self.components:
             parts["added_mass"] = added_mass_wrench(bm, self.rho)
         RT = np.swapaxes(R, -1, -2)
 
@@ -513,8 +509,8 @@ class FlightModel:
             total = np.zeros((K, 6))
             return (total, {}) if per_component else total
         if per_component:
-            by_name = {name: to_body_O(x) for name, x in parts.items()}
-            return sum(by_name.values()), by_name
+            comps = {name: to_body_O(x) for name, x in parts.items()}
+            return sum(comps.values()), comps
         return to_body_O(sum(parts.values()))
 
     # -- equations of motion ------------------------------------------------------------------
@@ -528,19 +524,16 @@ class FlightModel:
             return self.rhs_reference(j, X)
         return fused_rhs(self, j, X)
 
-    def rhs_reference(self, j, X, components=None, gravity: bool = True, wake=None) -> np.ndarray:
+    def rhs_reference(self, j, X) -> np.ndarray:
         """:meth:`rhs` term by term, through :meth:`aero_wrench_reference` (the formulation the
-        fused path is checked against, and reads its quadratic tables from).
-        ``components``: a subset of the model's aerodynamic components (None: all);
-        ``gravity`` False: without the weight (the model's gravity otherwise); ``wake``:
-        :meth:`aero_wrench_reference`'s."""
+        fused path is checked against)."""
         X = np.atleast_2d(X)
         quat = X[:, 3:7]
         V = X[:, 7:10]
         w = X[:, 10:13]
         R_BE = quat_to_matrix(quat)
-        g_B = (self.g_m_s2 if gravity else 0.0) * R_BE[:, 2, :]
-        aero = self.aero_wrench_reference(j, V, w, components=components, wake=wake)
+        g_B = self.g_m_s2 * R_BE[:, 2, :]
+        aero = self.aero_wrench_reference(j, V, w)
         S, Sd, Sdd, J, C, H = self.S[j], self.Sd[j], self.Sdd[j], self.J[j], self.C[j], self.H[j]
         wxV = cross(w, V)
         m = self.mass_kg
