@@ -521,11 +521,12 @@ def _scalar_tables(t: FusedTables) -> tuple:
         N = t.r.size
         L_strips = np.concatenate([(t.L[:, :, : 2 * nf4].reshape(P, 7, nf4, 2) @ t.r12).reshape(P, 7, nf4 * N), np.repeat(t.L[:, :, 2 * nf4 :], N, axis=2)], axis=2)
     T = t.T
-    if t.kind == "rhs":
+    if t.kind == "rhs":  # rows as _shared_phase_rhs's features; columns q̇ (4), [V̇, ω̇] (6)
         n = T.shape[1]
-        T = np.zeros((P, n + 12, 10))
-        T[:, :n, 4:] = t.T
-        T[:, n:, :4] = _TQD
+        T = np.zeros((P, n + 22, 10))
+        T[:, :28, 4:] = t.T[:, :28]
+        T[:, 28:40, :4] = _TQD  # (the 10 rows after them, q_a q_b, are not loads: zero)
+        T[:, 50:, 4:] = t.T[:, 28:]
     t.lazy["scalar"] = (L_strips, T)
     return t.lazy["scalar"]
 
@@ -544,6 +545,8 @@ for _k, (_a, _b) in enumerate(zip(_I4, _J4)):
 _QI, _QJ = 3 + _I4, 3 + _J4
 # q̇'s 12 products q_a ω_b (``_TQD``'s rows)
 _QWI, _QWJ = 3 + np.repeat(np.arange(4), 3), 10 + np.tile(np.arange(3), 4)
+# All the state's products a call needs, in one pass: (V, ω) pairs, q_a ω_b, q_a q_b.
+_PI, _PJ = np.concatenate([_XI, _QWI, _QI]), np.concatenate([_XJ, _QWJ, _QJ])
 
 
 def _features(t: FusedTables, X, j, scalar: bool, extra: int = 0) -> np.ndarray:
@@ -606,8 +609,10 @@ def fused_rhs(model, j, X) -> np.ndarray:
         for a in range(0, K, CHUNK):
             out[a : a + CHUNK] = fused_rhs(model, jj if scalar else jj[a : a + CHUNK], X[a : a + CHUNK])
         return out
+    if scalar:
+        return _shared_phase_rhs(t, j, X)
     out = np.empty((K, 13))
-    F = _features(t, X, j, scalar, 12 if scalar else 0)
+    F = _features(t, X, j, scalar)
     # R_BE of the (not yet renormalised) quaternion, kinematics.frames.quat_to_matrix's
     o = X.take(_QI, axis=1)
     o *= X.take(_QJ, axis=1)
@@ -619,11 +624,33 @@ def fused_rhs(model, j, X) -> np.ndarray:
         F[:, g0 : g0 + 3] = R[:, 6:9]
     pos = np.matmul(R.reshape(K, 3, 3), X[:, 7:10, None])[:, :, 0]
     np.add(pos, X[:, 7:10], out=out[:, :3])
-    if scalar:
-        # q̇ = ½ q ⊗ (0, ω) on the products q_a ω_b (the shared-phase table's last 12 rows)
-        np.multiply(X.take(_QWI, axis=1), X.take(_QWJ, axis=1), out=F[:, -12:])
-        np.matmul(F, _scalar_tables(t)[1][j], out=out[:, 3:])
-    else:
-        out[:, 7:] = np.einsum("ka,kab->kb", F, t.T[j])
-        np.matmul(X.take(_QWI, axis=1) * X.take(_QWJ, axis=1), _TQD, out=out[:, 3:7])
+    out[:, 7:] = np.einsum("ka,kab->kb", F, t.T[j])
+    np.matmul(X.take(_QWI, axis=1) * X.take(_QWJ, axis=1), _TQD, out=out[:, 3:7])
+    return out
+
+
+def _shared_phase_rhs(t: FusedTables, j: int, X) -> np.ndarray:
+    """:func:`fused_rhs` for a phase shared by the batch (every RK4 stage): the features are
+    ``[1, V, ω]``, their 21 products, ``q_a ω_b`` (12, q̇'s), ``q_a q_b`` (10, R_BE's), the
+    strip sums and R_BE's third row, all products in one pass, and ``[q̇, V̇, ω̇]`` is one
+    matrix product with the shared-phase table."""
+    K = X.shape[0]
+    L_strips, T = _scalar_tables(t)
+    F = np.empty((K, T.shape[1]))
+    F[:, 0] = 1.0
+    F[:, 1:7] = X[:, 7:13]
+    np.multiply(X.take(_PI, axis=1), X.take(_PJ, axis=1), out=F[:, 7:50])
+    if L_strips is not None:
+        flow = (F[:, :7] @ L_strips[j]).reshape(K, -1, t.r.size)
+        _strip_sums(t, flow, F[:, 50:62].reshape(K, 3, 2, 2))
+    # R_BE of the (not yet renormalised) quaternion, kinematics.frames.quat_to_matrix's
+    o = F[:, 40:50] @ _TQ10
+    R = o[:, :9]
+    R /= o[:, 9:10]  # R_BE − I
+    if t.gravity:  # its third row (less e_z, which is in the tables' constant term)
+        F[:, -3:] = R[:, 6:9]
+    out = np.empty((K, 13))
+    np.matmul(F, T[j], out=out[:, 3:])
+    pos = np.matmul(R.reshape(K, 3, 3), X[:, 7:10, None])[:, :, 0]
+    np.add(pos, X[:, 7:10], out=out[:, :3])
     return out
