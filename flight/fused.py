@@ -445,7 +445,7 @@ def _folded_coefficients(cs):
 
 
 def _strip_sums(t: FusedTables, flow: np.ndarray, out: np.ndarray) -> None:
-    """The strip sums (:class:`FusedTables` ``G``'s rows), (K, 3: F_x, F_z, d F_z, 2 sides,
+    """The strip sums (the strip features of :class:`FusedTables` ``T``), (K, 3: F_x, F_z, d F_z, 2 sides,
     2: Σ, Σ r), into ``out``, from the strips' flow ``flow`` (K, 4 nf + 2, N): rows
     ``(f·2 + c)·2 + s`` (c: −u_n, u_c) then α̇ per side (``rig.translational``,
     ``rig.rotational``). Every operation is on whole (K, nf, 2, N) arrays."""
