@@ -45,7 +45,10 @@ def stacked_model(model: FlightModel, controls_list) -> tuple[FlightModel, np.nd
     for c in controls_list:
         index.append(keys.setdefault(c, len(keys)))
     distinct = list(keys)
-    tables = [_phase_tables(c, model.freq_hz, model.t_hat) for c in distinct]  # each checks its waveforms
+    # The species' own wing motion (measured kinematics, stroke-plane angle) under each flight's
+    # controls, as FlightModel builds its tables; each checks its waveforms.
+    sp = model.species
+    tables = [_phase_tables(c, model.freq_hz, model.t_hat, sp.kinematics, sp.stroke_plane_angle_rad) for c in distinct]
     m = copy.copy(model)
     m.controls = distinct[0]
     m.tables = {s: {k: np.concatenate([t[s][k] for t in tables]) for k in tables[0][s]} for s in SIDES}

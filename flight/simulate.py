@@ -211,10 +211,14 @@ def _full_wrench(model: FlightModel, j, X, aero0) -> np.ndarray:
 
 #: Above these a flight asks for ``--yes`` before it starts (issue 24): wall time [s], disk [bytes].
 COST_THRESHOLDS = {"time_s": 3600.0, "disk_bytes": 10e9}
-#: Cost of one evaluation of the flight model for one insect at 40 strips [s], measured on the
-#: project's 2-core machine (benchmarks/bench_flight.py: ~0.75 ms a call loaded, ~0.5 ms idle);
-#: the larger figure, so the estimate errs long.
-_S_PER_EVALUATION = 0.75e-3
+#: Cost of one evaluation of the flight model for one insect at 40 strips [s], with its step's
+#: bookkeeping, measured on the project's 2-core machine with the fused evaluation
+#: (flight/fused.py; benchmarks/bench_flight.py: ~61 µs a call under load, 30 wingbeats of
+#: 128 evaluations in ~0.3 s): the larger figure, rounded up, so the estimate errs long.
+_S_PER_EVALUATION = 0.1e-3
+#: The same for each flight of a large batch (the ensemble, the region of attraction), whose
+#: cost is its arithmetic: 256 flights × 5 wingbeats took ~1.6 s (~10 µs a flight and call).
+_S_PER_BATCHED_FLIGHT_EVALUATION = 12e-6
 #: Bytes of MCAP log per RK4 step (one ``/flight/state`` message, zstd): measured on a 30-wingbeat
 #: log of the fly (tests/test_flight.py writes one), rounded up.
 _BYTES_PER_LOGGED_STEP = 600
@@ -222,10 +226,10 @@ _BYTES_PER_LOGGED_STEP = 600
 
 def estimate_flight_cost(n_wingbeats: int, steps_per_wingbeat: int, n_strips: int = 40, n_flights: int = 1, logged: bool = False, closed_loop: bool = False) -> dict:
     """Estimated wall time [s] and disk [bytes] of a flight command, before any work: RK4's four
-    evaluations per step, linear in strips and (batched) flights, plus a model rebuild per
+    evaluations per step, linear in strips and, for large batches, in flights, plus a model rebuild per
     wingbeat in closed loop; the log one state message per step. ``over``: the thresholds passed."""
     evals = 4.0 * n_wingbeats * steps_per_wingbeat
-    per_eval = _S_PER_EVALUATION * max(n_strips, 1) / 40.0 * max(1.0, n_flights / 30.0)
+    per_eval = max(_S_PER_EVALUATION, n_flights * _S_PER_BATCHED_FLIGHT_EVALUATION) * max(n_strips, 1) / 40.0
     t = evals * per_eval + (n_wingbeats * n_flights * 0.01 if closed_loop else 0.0)
     disk = n_wingbeats * steps_per_wingbeat * _BYTES_PER_LOGGED_STEP if logged else 0.0
     over = [k for k, v in (("time_s", t), ("disk_bytes", disk)) if v > COST_THRESHOLDS[k]]

@@ -195,7 +195,12 @@ def test_duplicate_perturbation_keys_are_refused():
 def test_a_flight_over_the_cost_threshold_needs_yes(capsys):
     from robowing.cli import main
 
-    assert main(["flight", "--wingbeats", "100000"]) == 2
+    from robowing.flight.simulate import estimate_flight_cost
+
+    # The longest single flight (the range's end) is estimated under the threshold; a large
+    # ensemble of it is not, and is refused before anything is flown.
+    assert not estimate_flight_cost(100000, 32)["over"]
+    assert main(["flight", "--wingbeats", "100000", "--ensemble", "300"]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "--yes" in err[0] and "h" in err[0]
 
@@ -332,3 +337,19 @@ def test_the_command_and_the_api_refuse_the_same_flights_each_in_its_own_spellin
     assert str(exc.value).startswith(named[1]) and "\n" not in str(exc.value)
     assert main(["flight", "--wingbeats", "10000000", "--yes"]) == 2  # the range, before any estimate
     assert "--wingbeats = 10000000: allowed range" in capsys.readouterr().err
+
+
+def test_a_stacked_ensemble_plays_the_species_own_wing_motion():
+    """The closed-loop ensemble's stacked tables are the flight model's own for the same
+    controls, measured kinematics and stroke-plane angle included (they were sinusoids at the
+    species' amplitude before: a closed-loop ensemble with --kinematics measured flew those)."""
+    from robowing.flight.ensemble import stacked_model
+    from robowing.flight.model import FlightModel
+    from robowing.rig.species import load_species
+
+    model = FlightModel(load_species("drosophila").with_kinematics("measured"), steps_per_wingbeat=8, n_strips=8)
+    stacked, rows = stacked_model(model, [model.controls, model.controls])
+    assert list(rows) == [0, 0]
+    for side in model.tables:
+        for key, table in model.tables[side].items():
+            np.testing.assert_allclose(stacked.tables[side][key], table, rtol=0, atol=1e-15, err_msg=f"{side} {key}")
