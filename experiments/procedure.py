@@ -492,6 +492,13 @@ def measure_runs(
         buoyancy[side] = to_stroke(buoy_sensor[oil] - buoy_sensor[air])
         air_aero[side] = back(runs.played[side][air].total("right", HYDRO_COMPONENTS))
 
+    # The pair wrenches are sums of logged channels: the log stores them as the few bits by which
+    # they differ from the sums of the stored (float32) terms, and gives back the same values.
+    for key, cols in (("torque_stroke_{}_Nm", [3, 4, 5]), ("force_stroke_{}_N", [0, 1, 2])):
+        encodings[f"pair/{key.format('measured')}"] = {"sum_of": [[f"{side}/measured/wrench_stroke", cols] for side in SIDES]}
+        terms = [[f"{side}/true/{c}/wrench_stroke", cols] for side in SIDES for c in HYDRO_COMPONENTS if c in runs.true.wrench_stroke[side]]
+        if terms:
+            encodings[f"pair/{key.format('true')}"] = {"sum_of": terms}
     return Measurement(
         condition=runs.condition,
         t_s=t,

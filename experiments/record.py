@@ -38,8 +38,10 @@ class RunRecord:
         ``experiments.log.layout.ENCODINGS``): ``{"quantum": q}`` — the values are whole
         multiples of ``q`` (ADC codes), stored as integers; ``{"calibrated_from": src, "bias":
         (k,), "matrix": (m, k)}`` — the values are ``(src - bias) @ matrix.T``, recomputed on
-        read instead of stored. The writer uses one only where it gives back the value it
-        would have stored; the reader returns it with the run.
+        read instead of stored; ``{"sum_of": [[src, columns], ...]}`` (format 3) — the values
+        are the sum of those columns of those channels, stored as the bits by which they
+        differ from the sum of the stored terms (exact). The writer uses one only where it
+        gives back the value it would have stored; the reader returns it with the run.
     """
 
     run_id: str

@@ -49,6 +49,7 @@ import numpy as np
 import threadpoolctl
 
 from robowing.experiments.condition import RunCondition
+from robowing.experiments.log.display import check_viewer_rate
 from robowing.experiments.log import FORMAT, MAX_CHANNEL_ID, LogError, PartMismatch, SweepWriter, as_recorded, read_sweep, run_channel_count, software_versions, to_json
 from robowing.experiments.output_files import OutputError, atomic_output, check_parts_dir, make_parts_dir, open_part, parts_dir, remove_own_files
 from robowing.experiments.output_lock import output_lock
@@ -253,9 +254,10 @@ def _part_path(parts: Path, index: int) -> Path:
     return parts / f"{index:05d}.mcap"
 
 
-def _metadata(protocol: Protocol, run_fn: RunFunction) -> dict[str, Any]:
+def _metadata(protocol: Protocol, run_fn: RunFunction, viewer_rate: str | float = "auto") -> dict[str, Any]:
     """The merged file's ``robowing.sweep`` record (a plain dict: add keys, never rename)."""
     return {
+        "viewer_rate": viewer_rate,
         "protocol": protocol.as_dict(),
         "protocol_toml": protocol.text,
         "protocol_digest": protocol.digest(),
@@ -281,6 +283,7 @@ def _part_metadata(metadata: Mapping[str, Any], digest: str, run_id: str) -> dic
         "run_ids": [run_id],
         "run_function": metadata["run_function"],
         "software": metadata["software"],
+        "viewer_rate": metadata.get("viewer_rate", "auto"),
     }
 
 
@@ -496,6 +499,7 @@ def run_sweep(
     progress: bool = True,
     stream=None,
     in_flight: int | None = None,
+    viewer_rate: str | float = "auto",
 ) -> SweepResult:
     """Run every run of ``protocol`` and write them to ``out`` (default :func:`default_output`).
 
@@ -506,7 +510,9 @@ def run_sweep(
     line on ``stream`` (default stderr). ``in_flight``: runs handed to the executor at a time
     (default: twice the workers; with an ``executor`` of unknown size, twice the CPU count):
     finished runs go to disk and are dropped, so the parent's memory does not grow with the
-    protocol.
+    protocol. ``viewer_rate``: the viewer copies' (``/<run>/plot/...``) rate,
+    ``experiments.log.display``: ``"auto"`` (100 samples a stroke and every sample a plot's
+    line needs), ``"full"`` (every sample) or a rate in Hz; the array channels keep every sample.
 
     The whole call holds the lock on ``out`` (:func:`output_lock`): a second sweep or resume of
     the same output is refused with one line naming the holder.
@@ -522,32 +528,33 @@ def run_sweep(
     if not out.parent.is_dir():
         raise InputError(f"{out}: no directory {out.parent}")
     check_capacity(protocol, run_fn)
+    viewer_rate = check_viewer_rate(viewer_rate)
     # One BLAS thread in this process and in the workers it forks (restored on return): the
     # pool fills the cores, and OpenBLAS threads (one per core, numpy's and scipy's) would
     # spin against the workers (~1.5 s of the default sweep's 5 s on 2 cores).
     with output_lock(out), threadpoolctl.threadpool_limits(1):
         if out.exists() and not force:
             if resume:
-                return _finished(protocol, out, run_fn, t0)
+                return _finished(protocol, out, run_fn, t0, viewer_rate)
             raise InputError(f"{out}: exists; use --force to replace it")
-        return _locked_sweep(protocol, out, t0, workers, executor, resume, force, run_fn, progress, stream, in_flight)
+        return _locked_sweep(protocol, out, t0, workers, executor, resume, force, run_fn, progress, stream, in_flight, viewer_rate)
 
 
-def _finished(protocol: Protocol, out: Path, run_fn: RunFunction, t0: float) -> SweepResult:
+def _finished(protocol: Protocol, out: Path, run_fn: RunFunction, t0: float, viewer_rate: str | float = "auto") -> SweepResult:
     """``resume`` on an existing ``out``: nothing to do if it is this sweep, whole (every CRC);
     one line naming what it is otherwise."""
     try:
         sweep = read_sweep(out, channels=())
     except LogError as exc:
         raise InputError(f"{exc}; use --force to run the sweep again") from None
-    ours = json.loads(to_json(_metadata(protocol, run_fn)))  # as the file stores it (lists, not tuples)
+    ours = json.loads(to_json(_metadata(protocol, run_fn, viewer_rate)))  # as the file stores it (lists, not tuples)
     if to_json({k: sweep.metadata.get(k) for k in ours}) != to_json(ours):
         raise InputError(f"{out}: exists and holds another protocol, seed or software version; use --force to replace it, or choose another --out")
     return SweepResult(path=out, n_runs=len(protocol.runs), reused=list(sweep.run_ids), elapsed_s=time.perf_counter() - t0, already_complete=True)
 
 
-def _locked_sweep(protocol, out, t0, workers, executor, resume, force, run_fn, progress, stream, in_flight) -> SweepResult:
-    metadata = _metadata(protocol, run_fn)
+def _locked_sweep(protocol, out, t0, workers, executor, resume, force, run_fn, progress, stream, in_flight, viewer_rate="auto") -> SweepResult:
+    metadata = _metadata(protocol, run_fn, viewer_rate)
     digest = _digest(metadata)
     parts = parts_dir(out)
     _prepare_parts(parts, digest, resume, force)

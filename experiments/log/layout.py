@@ -31,9 +31,12 @@ __all__ = ["FORMAT", "READABLE_FORMATS", "FLOAT64_CHANNELS", "PLOT_CHANNELS", "P
 #: Identifies the layout the writer writes; the reader reads :data:`READABLE_FORMATS`.
 #: Format 2 (issue 29): packed batches (``log.schemas.FILTERS``), gauge voltages as ADC codes,
 #: the calibrated sensor wrench recomputed on read, the stroke means' viewer lines as their two
-#: ends. Format 1 files read as before.
-FORMAT = "robowing-sweep/2"
-READABLE_FORMATS = ("robowing-sweep/1", FORMAT)
+#: ends. Format 3 (issue 29, second pass): second and third differences among the filters, the
+#: pair wrenches stored as their bits' differences from the sums they are
+#: (:func:`summed_values`), the viewer copies at a display rate (``log.display``). Formats 1
+#: and 2 read as before.
+FORMAT = "robowing-sweep/3"
+READABLE_FORMATS = ("robowing-sweep/1", "robowing-sweep/2", FORMAT)
 
 #: Array channels kept in float64 (fnmatch patterns on the channel name); see ``experiments.log``.
 FLOAT64_CHANNELS = ("t_s",)
@@ -226,6 +229,33 @@ def calibrated_values(source: np.ndarray, bias, matrix) -> np.ndarray:
     """(float64) a calibrated channel from its source (float64, (T, k)): ``(source − bias) Cᵀ``,
     as ``sensor_model.calibration`` computes it (the same operations, so the same bits)."""
     return (np.asarray(source, dtype=np.float64) - np.asarray(bias, dtype=np.float64)) @ np.asarray(matrix, dtype=np.float64).T
+
+
+def summed_prediction(sources, terms) -> np.ndarray:
+    """(float32) the sum a summed channel is stored against: ``terms`` is a list of
+    ``[channel, columns]``, ``sources`` maps each channel to its stored (float32) values; the
+    columns of each are added in float64, in the list's order, and rounded to float32 once."""
+    total = None
+    for name, cols in terms:
+        part = np.asarray(sources[name], dtype=np.float32).astype(np.float64)[:, list(cols)]
+        total = part if total is None else total + part
+    return total.astype(np.float32)
+
+
+def summed_residual(values: np.ndarray, prediction: np.ndarray) -> np.ndarray:
+    """(int32) what a summed channel stores: its float32 values' bits minus those of the
+    prediction (:func:`summed_prediction`), modulo 2^32 — zero where the sum of the stored
+    sources rounds to the same float32, small where it differs by a few units in the last place."""
+    a = np.ascontiguousarray(values, dtype=np.float32).view(np.uint32)
+    b = np.ascontiguousarray(prediction, dtype=np.float32).view(np.uint32)
+    return (a - b).view(np.int32)
+
+
+def summed_values(residual: np.ndarray, prediction: np.ndarray) -> np.ndarray:
+    """(float32) a summed channel's values from its stored residual and its prediction: the
+    exact inverse of :func:`summed_residual`, bit for bit."""
+    b = np.ascontiguousarray(prediction, dtype=np.float32).view(np.uint32)
+    return (b + np.ascontiguousarray(residual, dtype=np.int32).view(np.uint32)).view(np.float32)
 
 
 def calibration_source(name: str) -> str | None:

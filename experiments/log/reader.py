@@ -28,7 +28,7 @@ from mcap.records import Channel, Chunk, Metadata
 
 from robowing.experiments.log.layout import (
     FORMAT, MAGIC, MESSAGE_HEADER, READABLE_FORMATS, RUN_METADATA, LogError, calibrated_values, calibration_source, decode_map, entries_intact,
-    quantised_values,
+    quantised_values, summed_prediction, summed_values,
 )  # fmt: skip
 from robowing.experiments.log.schemas import WIDEN, decode_batch
 from robowing.experiments.record import RunRecord
@@ -103,6 +103,8 @@ class _RunBuilder:
         self.channels: dict[int, dict] = {}  # channel id -> {name, dtype, stored, shape, batches, filled}
         self.crc = 0  # over this run's channel records, then its closing record's entries
         self.damage: str | None = None  # the first damage in this run's records
+        self.skipped: list[tuple[memoryview, int]] = []  # channel records passed over (body, offset)
+        self.needed: set[str] = set()  # terms of summed channels asked for, still to come
 
     def add_channel(self, ch: Channel) -> None:
         m = ch.metadata
@@ -119,7 +121,15 @@ class _RunBuilder:
             entry["quantum"] = float(m["quantum"])
         if "calibrated_from" in m:  # format 2: no messages, recomputed from its source
             entry["calibration"] = {"calibrated_from": m["calibrated_from"], "bias": json.loads(m["bias_json"]), "matrix": json.loads(m["matrix_json"])}
+        if "sum_of_json" in m:  # format 3: the residual of the bits from the sum of its terms
+            terms = json.loads(m["sum_of_json"])
+            if not isinstance(terms, list) or not terms or not all(isinstance(t, list) and len(t) == 2 and isinstance(t[0], str) for t in terms):
+                raise _Damage(f"channel {m.get('channel')!r} has sum_of {m['sum_of_json']!r}")
+            entry["sum_of"] = terms
         self.channels[ch.id] = entry
+
+    def names(self) -> set[str]:
+        return {c["name"] for c in self.channels.values()}
 
     def add_batch(self, cid: int, data: bytes) -> None:
         c = self.channels[cid]
@@ -132,7 +142,7 @@ class _RunBuilder:
     def finish(self, info: dict[str, Any], keep: set[str] | None = None) -> RunRecord:
         """The run's record (``keep``: the channel names asked for, None: all; a calibrated
         channel's source is read with it and dropped here unless asked for)."""
-        arrays, exact, encodings, calibrated = {}, {}, {}, []
+        arrays, exact, encodings, calibrated, summed = {}, {}, {}, [], []
         for c in self.channels.values():
             if "calibration" in c:
                 calibrated.append(c)
@@ -146,6 +156,9 @@ class _RunBuilder:
                 exact[c["name"]] = quantised_values(arr, c["quantum"])
                 arr = exact[c["name"]].astype(np.float32)
                 encodings[c["name"]] = {"quantum": c["quantum"]}
+            elif "sum_of" in c:  # after the plain channels, which it is summed from
+                summed.append((c, arr))
+                continue
             elif c["dtype"] in WIDEN:
                 arr = arr.astype(c["dtype"])
             arrays[c["name"]] = arr
@@ -159,6 +172,15 @@ class _RunBuilder:
                 raise _Damage(f"channel {c['name']}: its calibration gives shape {values.shape}, not {c['shape']}")
             arrays[c["name"]] = values.astype(np.float32)
             encodings[c["name"]] = dict(cal)
+        for c, residual in summed:
+            terms = c["sum_of"]
+            for src, cols in terms:
+                if src not in arrays or arrays[src].dtype != np.float32 or arrays[src].ndim != 2:
+                    raise _Damage(f"channel {c['name']} is summed from {src!r}, which the run lacks")
+                if not all(isinstance(k, int) and 0 <= k < arrays[src].shape[1] for k in cols) or len(cols) != c["shape"][-1]:
+                    raise _Damage(f"channel {c['name']}: its terms do not give its shape {c['shape']}")
+            arrays[c["name"]] = summed_values(residual, summed_prediction(arrays, terms))
+            encodings[c["name"]] = {"sum_of": terms}
         if "t_s" not in arrays:
             raise _Damage("run without its time base t_s")
         arrays = {c["name"]: arrays[c["name"]] for c in self.channels.values()}  # in the file's order
@@ -245,15 +267,18 @@ class _Scan:
             if self.meta is None:
                 raise _Damage("channel before the sweep metadata")
             runs, channels = self.want_runs, self.want_channels
+            if channels is not None:
+                channels = channels | self.builder.needed
             if (runs is not None or channels is not None) and not self._may_want(body, runs, channels):
-                return  # not asked for: its CRC is counted, its metadata map not parsed
+                # Not asked for: its CRC is counted, its metadata map not parsed; kept aside in
+                # case a summed channel of the run that is asked for names it as a term.
+                if channels is not None and self._may_want(body, runs, None):
+                    self.builder.skipped.append((body, at))
+                return
             rec = _read_record(Channel, body, at)
             name = rec.metadata.get("channel")
             if (runs is None or rec.metadata.get("run_id") in runs) and (channels is None or name in channels or name == "t_s"):
-                try:
-                    self.builder.add_channel(rec)
-                except (KeyError, ValueError, TypeError):
-                    raise _Damage(f"channel record at byte {at} lacks its layout entries") from None
+                self._add_channel(rec, at)
         elif opcode == Opcode.METADATA:
             rec = _read_record(Metadata, body, at)
             if rec.name == "robowing.sweep" and self.meta is None:
@@ -264,6 +289,23 @@ class _Scan:
                     raise _Damage(f"format {self.meta.get('format')!r}, expected one of {', '.join(map(repr, READABLE_FORMATS))}")
             elif rec.name.startswith(RUN_METADATA):
                 self.close_run(rec, at)
+
+    def _add_channel(self, rec: Channel, at: int) -> None:
+        """Add a channel to the run; a summed one's terms are read with it (those passed over
+        already, and those still to come)."""
+        try:
+            self.builder.add_channel(rec)
+        except (KeyError, ValueError, TypeError):
+            raise _Damage(f"channel record at byte {at} lacks its layout entries") from None
+        terms = self.builder.channels.get(rec.id, {}).get("sum_of")
+        if not terms or self.want_channels is None:
+            return
+        wanted = {t[0] for t in terms} - self.builder.names()
+        self.builder.needed |= wanted
+        for body, where in list(self.builder.skipped):
+            if self._may_want(body, None, wanted):
+                self.builder.skipped.remove((body, where))
+                self._add_channel(_read_record(Channel, body, where), where)
 
     @staticmethod
     def _may_want(body, runs: set[str] | None, channels: set[str] | None) -> bool:

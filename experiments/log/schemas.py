@@ -18,7 +18,7 @@ import numpy as np
 from google.protobuf import descriptor_pb2
 
 __all__ = ["PACKAGE", "ARRAY_BATCH", "AXIS_SAMPLE", "VECTOR_SAMPLE", "VALUE_FIELDS", "WIDEN", "SAMPLE_FIELDS",
-           "FILTERS", "file_descriptor_set", "encode_batch", "decode_batch", "pack_values", "unpack_values"]  # fmt: skip
+           "FILTERS", "file_descriptor_set", "encode_batch", "decode_batch", "pack_values", "packed_variants", "unpack_values"]  # fmt: skip
 
 PACKAGE = "robowing.log"
 ARRAY_BATCH = f"{PACKAGE}.ArrayBatch"
@@ -58,10 +58,11 @@ COMMENTS = {
             "i32": "values when dtype is int32 (int8 and int16 widened)", "i64": "values when dtype is int64",
             "u32": "values when dtype is uint32 (uint8 and uint16 widened)", "u64": "values when dtype is uint64",
             "b": "values when dtype is bool",
-            "filter": "empty: the values are in the field dtype names; else how packed holds them (format 2): "
+            "filter": "empty: the values are in the field dtype names; else how packed holds them (formats 2, 3): "
                       "'shuffle' (the values column by column, then their bytes plane by plane: every value's byte 0, "
                       "then byte 1, ...) or 'delta-shuffle' (as shuffle, each column's unsigned integer view first "
-                      "replaced by its differences from the previous row, modulo 2^bits, the first row as it is)",
+                      "replaced by its differences from the previous row, modulo 2^bits, the first row as it is); "
+                      "'delta2-shuffle', 'delta3-shuffle' (format 3): the differences taken twice, three times",
             "packed": "the values (dtype, little-endian) as filter says, when filter is set",
         },
     ),
@@ -138,37 +139,73 @@ def _len_field(number: int, payload: bytes) -> bytes:
     return _key(number, 2) + _varint(len(payload)) + payload
 
 
-#: The ``filter`` values of a packed batch (format 2), see :func:`pack_values`.
-FILTERS = ("shuffle", "delta-shuffle")
+#: The ``filter`` values of a packed batch, see :func:`pack_values`: format 2 wrote the first
+#: two, format 3 adds the second and third differences (smooth signals sampled hundreds of times
+#: a stroke: the true wrenches, the kinematics; ~20 % fewer bytes than the first difference).
+FILTERS = ("shuffle", "delta-shuffle", "delta2-shuffle", "delta3-shuffle")
+#: How many times each filter differences a column before the byte planes.
+_DELTA_ORDER = {"shuffle": 0, "delta-shuffle": 1, "delta2-shuffle": 2, "delta3-shuffle": 3}
 
 
-def pack_values(rows: np.ndarray, filter_: str) -> bytes:
-    """Rows (n, *row_shape) as ``filter_`` packs them: column by column (each column's n values
-    in time order), for ``delta-shuffle`` each column's unsigned-integer view replaced by its
-    wrap-around differences from the previous row, then the bytes plane by plane. Lossless
-    and exact for any dtype; a byte-oriented compressor then sees the slowly varying high
-    bytes of smooth signals together (the shuffle of Blosc and HDF5)."""
-    a = np.ascontiguousarray(rows, dtype=rows.dtype.newbyteorder("<"))
-    n, width = a.shape[0], a.itemsize
-    if a.size == 0:
-        return b""
-    cols = np.ascontiguousarray(a.reshape(n, -1).T)  # (columns, n)
-    if filter_ == "delta-shuffle":
-        u = cols.view(f"<u{width}")
-        d = u.copy()
-        d[:, 1:] -= u[:, :-1]  # modulo 2^bits: exact
-        cols = d
-    elif filter_ != "shuffle":
-        raise ValueError(f"ArrayBatch filter {filter_!r} unknown")
-    values = cols.reshape(-1).view(np.uint8).reshape(-1, width)
+def _columns_uint(rows: np.ndarray) -> np.ndarray:
+    """(columns, n) the unsigned-integer view of ``rows`` (n, *row_shape), column by column
+    (each column's n values in time order), little-endian."""
+    a = np.asarray(rows)
+    n, width = a.shape[0], a.dtype.itemsize
+    cols = np.empty((int(np.prod(a.shape[1:], dtype=np.int64)), n), dtype=f"<u{width}")
+    cols.view(a.dtype.newbyteorder("<"))[...] = a.reshape(n, -1).T
+    return cols
+
+
+def _differenced(u: np.ndarray, order: int) -> np.ndarray:
+    """``u`` (columns, n) with each column replaced ``order`` times by its differences from the
+    previous value, modulo 2^bits (the first value as it is): exact for any bits."""
+    for _ in range(order):
+        u[:, 1:] = np.subtract(u[:, 1:], u[:, :-1])  # numpy reads the operands before it writes
+    return u
+
+
+def _planes(u: np.ndarray) -> bytes:
+    """The values of ``u`` byte plane by byte plane: every value's byte 0, then byte 1, …"""
+    width = u.dtype.itemsize
+    values = u.reshape(-1).view(np.uint8).reshape(-1, width)
     planes = np.empty((width, values.shape[0]), dtype=np.uint8)
     for k in range(width):  # plane by plane: ~6x faster than numpy's strided byte transpose
         planes[k] = values[:, k]
     return planes.tobytes()
 
 
+def pack_values(rows: np.ndarray, filter_: str) -> bytes:
+    """Rows (n, *row_shape) as ``filter_`` packs them: column by column (each column's n values
+    in time order), for ``delta<k>-shuffle`` each column's unsigned-integer view replaced k
+    times (``delta-shuffle``: once) by its wrap-around differences from the previous row, then
+    the bytes plane by plane. Lossless and exact for any dtype; a byte-oriented compressor then
+    sees the slowly varying high bytes of smooth signals together (the shuffle of Blosc and HDF5)."""
+    if filter_ not in _DELTA_ORDER:
+        raise ValueError(f"ArrayBatch filter {filter_!r} unknown")
+    if np.asarray(rows).size == 0:
+        return b""
+    return _planes(_differenced(_columns_uint(rows), _DELTA_ORDER[filter_]))
+
+
+def packed_variants(rows: np.ndarray) -> dict[str, bytes]:
+    """:func:`pack_values` of ``rows`` with every filter of :data:`FILTERS`, each difference
+    built on the previous one (what the writer chooses from)."""
+    if np.asarray(rows).size == 0:
+        return dict.fromkeys(FILTERS, b"")
+    u = _columns_uint(rows)
+    out = {}
+    for f in FILTERS:
+        if _DELTA_ORDER[f]:
+            u = _differenced(u, 1)
+        out[f] = _planes(u)
+    return out
+
+
 def unpack_values(packed, dtype: np.dtype, shape: tuple[int, ...], filter_: str) -> np.ndarray:
     """The inverse of :func:`pack_values`: rows of ``shape`` (n, *row_shape) and ``dtype``."""
+    if filter_ not in _DELTA_ORDER:
+        raise ValueError(f"ArrayBatch filter {filter_!r} unknown")
     dtype = np.dtype(dtype).newbyteorder("<")
     width, n = dtype.itemsize, shape[0]
     total = int(np.prod(shape, dtype=np.int64))
@@ -182,16 +219,15 @@ def unpack_values(packed, dtype: np.dtype, shape: tuple[int, ...], filter_: str)
     for k in range(width):
         values[:, k] = planes[k]
     cols = values.view(f"<u{width}").reshape(-1, n)
-    if filter_ == "delta-shuffle":
+    for _ in range(_DELTA_ORDER[filter_]):
         cols = np.cumsum(cols, axis=1, dtype=cols.dtype)  # wraps modulo 2^bits: the exact inverse
-    elif filter_ != "shuffle":
-        raise ValueError(f"ArrayBatch filter {filter_!r} unknown")
     return np.ascontiguousarray(cols.T).view(dtype).reshape(shape)
 
 
-def encode_batch(first_row: int, rows: np.ndarray, t0_s: float, stored: str, filter_: str = "") -> bytes:
+def encode_batch(first_row: int, rows: np.ndarray, t0_s: float, stored: str, filter_: str = "", packed: bytes | None = None) -> bytes:
     """One ``ArrayBatch``: rows (n, *row_shape) of dtype ``stored``, row-major, little-endian in
-    the dtype's value field, or (``filter_``, format 2) packed by :func:`pack_values`."""
+    the dtype's value field, or (``filter_``, formats 2 and 3) packed by :func:`pack_values`
+    (``packed``: that packing, when the caller has it already)."""
     number = VALUE_FIELDS[stored][1]
     shape = b"".join(_varint(int(k)) for k in rows.shape[1:])
     out = [_key(1, 0) + _varint(first_row), _key(2, 0) + _varint(rows.shape[0])]
@@ -201,7 +237,7 @@ def encode_batch(first_row: int, rows: np.ndarray, t0_s: float, stored: str, fil
     out.append(_len_field(5, stored.encode()))
     if filter_:
         out.append(_len_field(6, filter_.encode()))
-        out.append(_len_field(17, pack_values(np.asarray(rows, dtype=stored), filter_)))
+        out.append(_len_field(17, packed if packed is not None else pack_values(np.asarray(rows, dtype=stored), filter_)))
     else:
         out.append(_len_field(number, np.ascontiguousarray(rows, dtype=np.dtype(stored).newbyteorder("<")).tobytes()))
     return b"".join(out)

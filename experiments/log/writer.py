@@ -21,17 +21,18 @@ import numpy as np
 import zstandard
 from mcap.data_stream import RecordBuilder
 from mcap.opcode import Opcode
-from mcap.records import Channel, Chunk, ChunkIndex, DataEnd, Footer, Header, Metadata, MetadataIndex, Schema, SummaryOffset
+from mcap.records import Chunk, ChunkIndex, DataEnd, Footer, Header, Metadata, MetadataIndex, Schema, SummaryOffset
 
 from robowing.experiments.log.layout import (
     LogError, FORMAT, MAGIC, MAX_CHANNEL_ID, MEASURED_CHANNEL, MESSAGE_HEADER, PLOT_CHANNELS, PLOT_MEANS, RUN_METADATA,
     CRC_KEY, calibrated_values, channel_units, encode_map, entries_crc, library_name, plot_topic, quantised_values, software_versions,
-    stored_dtype, times_ns, to_json,
+    stored_dtype, summed_prediction, summed_residual, times_ns, to_json,
 )  # fmt: skip
+from robowing.experiments.log.display import TOLERANCE, check_viewer_rate, display_rows, display_step
 from robowing.experiments.output_files import atomic_output
 from robowing.experiments.log import foxglove
 from robowing.experiments.log.scene import run_scene
-from robowing.experiments.log.schemas import ARRAY_BATCH, AXIS_SAMPLE, FILTERS, VECTOR_SAMPLE, encode_batch, file_descriptor_set, pack_values
+from robowing.experiments.log.schemas import ARRAY_BATCH, AXIS_SAMPLE, FILTERS, VECTOR_SAMPLE, encode_batch, file_descriptor_set, pack_values, packed_variants
 from robowing.experiments.record import RunRecord
 from robowing.kinematics.config import InputError
 
@@ -103,20 +104,35 @@ def _message_index(channel_id: int, times_ns: np.ndarray, offsets: np.ndarray) -
 
 
 #: Rows of a batch the packing is chosen on (see :func:`_packed_batch`).
-_CHOICE_ROWS = 512
+_CHOICE_ROWS = 256
 
 
 def _packed_batch(zstd, first_row: int, rows: np.ndarray, t0_s: float, stored: str) -> bytes:
     """The batch packed the way (``log.schemas.FILTERS``) that compresses smaller, measured on
-    its first :data:`_CHOICE_ROWS` rows (a tenth of the cost of compressing it both ways, the
-    same choice on the default sweep's channels): the delta helps smooth signals (the true
-    wrenches, the kinematics, the filtered measurement: ~half the bytes) and costs noisy ones
-    (the gauges)."""
+    :data:`_CHOICE_ROWS` rows from its middle (the start is the wing at rest; measured on the
+    default sweep, 1.3 % more bytes than compressing every channel every way, at a fortieth of
+    the cost): the first difference helps smooth signals (the filtered measurement), the second
+    and third the smoother ones (the true wrenches, the kinematics), and the gauges' noise
+    wants few."""
     if stored == "bool":
         return encode_batch(first_row, rows, t0_s, stored)
-    head = np.asarray(rows[:_CHOICE_ROWS], dtype=stored)
-    sizes = [len(zstd.compress(pack_values(head, f))) for f in FILTERS]
-    return encode_batch(first_row, rows, t0_s, stored, FILTERS[int(np.argmin(sizes))])
+    values = np.asarray(rows, dtype=stored)
+    mid = max(0, (len(values) - _CHOICE_ROWS) // 2)
+    sample = packed_variants(values[mid : mid + _CHOICE_ROWS])
+    best = min(FILTERS, key=lambda f: (len(zstd.compress(sample[f])), FILTERS.index(f)))
+    return encode_batch(first_row, values, t0_s, stored, best, pack_values(values, best))
+
+
+def _channel_record(cid: int, schema_id: int, topic: str, metadata: Mapping[str, str]) -> bytes:
+    """An MCAP channel record (opcode, length, body) with ``metadata`` in key order, laid out
+    with ``struct`` as ``mcap.records.Channel.write`` lays it out (tested byte for byte)."""
+    def text(x: str) -> bytes:
+        b = x.encode()
+        return struct.pack("<I", len(b)) + b
+
+    meta = b"".join(text(k) + text(v) for k, v in sorted(metadata.items()))
+    body = struct.pack("<HH", cid, schema_id) + text(topic) + text("protobuf") + struct.pack("<I", len(meta)) + meta
+    return struct.pack("<BQ", Opcode.CHANNEL, len(body)) + body
 
 
 def _plan_encodings(record: RunRecord, arrays: Mapping[str, np.ndarray], stored: dict[str, str]) -> tuple[dict, dict]:
@@ -149,7 +165,32 @@ def _plan_encodings(record: RunRecord, arrays: Mapping[str, np.ndarray], stored:
             continue
         if values.shape == arr.shape and np.array_equal(values.astype(np.float32), np.asarray(arr).astype(np.float32)):
             meta[name] = {"calibrated_from": src, "bias_json": to_json(enc["bias"]), "matrix_json": to_json(enc["matrix"])}
+    for name, enc in record.encodings.items():
+        arr, terms = arrays.get(name), enc.get("sum_of")
+        if arr is None or stored.get(name) != "float32" or not _plain_terms(terms, arrays, stored, record.encodings, meta, arr.shape):
+            continue
+        prediction = summed_prediction(arrays, terms)
+        codes[name] = summed_residual(np.asarray(arr).astype(np.float32), prediction)  # exact whatever the sum gives
+        meta[name] = {"sum_of_json": to_json(terms)}
     return codes, meta
+
+
+def _plain_terms(terms, arrays, stored, encodings, planned, shape) -> bool:
+    """Whether ``terms`` (``[[channel, columns], ...]``) name float32 channels stored as their
+    values (no encoding of their own) whose columns give ``shape``."""
+    try:
+        terms = [(str(n), [int(c) for c in cols]) for n, cols in terms]
+    except (TypeError, ValueError):
+        return False
+    if not terms:
+        return False
+    for n, cols in terms:
+        src = arrays.get(n)
+        if src is None or stored.get(n) != "float32" or n in planned or "sum_of" in encodings.get(n, {}) or src.ndim != 2:
+            return False
+        if src.shape[0] != shape[0] or len(shape) != 2 or len(cols) != shape[1] or not all(0 <= c < src.shape[1] for c in cols):
+            return False
+    return True
 
 
 class PartMismatch(ValueError):
@@ -205,6 +246,9 @@ class SweepWriter:
 
     def __init__(self, stream: BinaryIO, metadata: Mapping[str, Any]):
         self._out = stream
+        # The viewer copies' rate (log.display), part of the sweep's metadata so that a part,
+        # a resumed sweep and a recovered file write the copies as the sweep did.
+        self._viewer_rate = check_viewer_rate(metadata.get("viewer_rate", "auto"))
         # Level 1, not the default 3: measured on the default sweep's chunks, 40 % less time for 5 %
         # more bytes (0.59 vs 0.56 of the raw size); compression was the largest part of writing
         # a run. One compressor per writer (not thread-safe).
@@ -236,6 +280,7 @@ class SweepWriter:
         self._write(rb.end())
         meta = dict(metadata)
         meta["format"] = FORMAT
+        meta["viewer_rate"] = self._viewer_rate
         meta.setdefault("software", software_versions())
         self._metadata("robowing.sweep", meta)
 
@@ -270,10 +315,7 @@ class SweepWriter:
         cid = self._last_channel_id + 1
         if cid > MAX_CHANNEL_ID:
             raise InputError(f"sweep log: more than {MAX_CHANNEL_ID} channels; split the protocol into several files")
-        ch = Channel(id=cid, topic=topic, message_encoding="protobuf", schema_id=schema_id, metadata=dict(sorted(metadata.items())))
-        rb = RecordBuilder()
-        ch.write(rb)
-        self._channel_record(cid, rb.end())
+        self._channel_record(cid, _channel_record(cid, schema_id, topic, metadata))
         return cid
 
     def _channel_record(self, cid: int, data) -> None:
@@ -435,7 +477,7 @@ class SweepWriter:
         for name, arr in arrays.items():
             stored = stored_dtypes[name]
             extra = encoded_meta.get(name, {})
-            wire = "int32" if name in codes else stored  # ADC codes on the wire; the reader returns float32
+            wire = "int32" if name in codes else stored  # ADC codes or a sum's residual on the wire; the reader returns float32
             meta = {
                 "run_id": run_id, "channel": name, "role": "time" if name == "t_s" else "array",
                 "dtype": arr.dtype.name, "stored_dtype": wire, "shape": to_json(list(arr.shape)),
@@ -446,21 +488,27 @@ class SweepWriter:
                 entry["encoding"] = "quantised"
             elif "calibrated_from" in extra:
                 entry["encoding"] = "calibrated"
+            elif "sum_of_json" in extra:
+                entry["encoding"] = "summed"
             listing.append(entry)
             if "calibrated_from" not in extra:  # a calibrated channel has no messages: recomputed on read
                 bulk.append((cid, name, codes.get(name, arr), wire))
         plots = []  # (channel id, sample rows, values (n, 3) in the viewer's unit)
         all_rows = np.arange(len(t_s), dtype=np.uint32)
         measured = arrays.get(MEASURED_CHANNEL)
+        ends: list[int] = []
         sources = [(name, arrays.get(name), all_rows, spec) for name, spec in PLOT_CHANNELS.items()]
         if measured is not None and measured.dtype == bool and measured.shape == t_s.shape and measured.any():
             # A level line is its two ends: the first and the last measured sample (a plot draws
             # the line between them; a message per sample cost ~3 MB of the default sweep).
             rows = all_rows[measured][[0, -1]]
+            ends = [int(r) for r in rows]
             for key, spec in PLOT_MEANS.items():
                 mean = np.asarray(record.summary.get(key, ()), dtype=float)
                 if mean.shape == (3,):
                     sources.append((f"pair/{key}", np.broadcast_to(mean, (len(rows), 3)), rows, spec))
+        freq = record.condition.get("freq_hz") if isinstance(record.condition, Mapping) else None
+        step = display_step(t_s, self._viewer_rate, freq if isinstance(freq, (int, float)) and not isinstance(freq, bool) else None)
         for name, values, rows, (kind, scale, unit) in sources:
             if values is None or values.shape != (len(rows), 3):
                 continue
@@ -468,11 +516,17 @@ class SweepWriter:
             fields = ("roll", "pitch", "yaw") if kind == "axis" else ("x", "y", "z")
             meta = {"run_id": run_id, "channel": name, "role": "plot", "unit": unit, "scale": repr(scale), "units": ",".join(f"{f}:{unit}" for f in fields),
                     "frame": "stroke plane S (docs/frames.md)"}  # fmt: skip
-            cid = self._channel(topic, 2 if kind == "axis" else 3, meta)
-            listing.append({"name": name, "topic": topic, "role": "plot", "unit": unit})
             # The values the array channels store (float32), scaled: what the viewer shows is
             # what the reader returns, and the unused low bits of the doubles compress away.
-            plots.append((cid, rows, np.asarray(values, dtype=np.float32).astype(np.float64) * scale))
+            xyz = np.asarray(values, dtype=np.float32).astype(np.float64) * scale
+            if rows is all_rows:  # an instantaneous copy: at the display rate (log.display)
+                meta |= {"display_step": str(step), "display_tolerance": repr(TOLERANCE), "viewer_rate": str(self._viewer_rate)}
+                if step > 1:
+                    rows = display_rows(t_s, xyz, step, ends).astype(np.uint32)
+                    xyz = xyz[rows]
+            cid = self._channel(topic, 2 if kind == "axis" else 3, meta)
+            listing.append({"name": name, "topic": topic, "role": "plot", "unit": unit})
+            plots.append((cid, rows, xyz))
 
         # Array channels: batches of rows, packed into chunks in channel order.
         parts, size = [], 0

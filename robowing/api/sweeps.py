@@ -29,6 +29,7 @@ def sweep(
     resume: bool = False,
     force: bool = False,
     progress: bool = False,
+    viewer_rate: str | float = "auto",
 ) -> "SweepResult":
     """Run a protocol's runs into an MCAP file, as ``robowing sweep`` does.
 
@@ -44,6 +45,8 @@ def sweep(
     resume : finish an interrupted sweep (only the missing runs are played).
     force : replace an existing output and discard old parts (not with ``resume``).
     progress : the progress line on stderr.
+    viewer_rate : the viewer copies' rate (``/<run>/plot/...``): ``"auto"``, ``"full"`` or Hz
+        (docs/log_format.md); the array channels keep every sample.
 
     Returns the :class:`~robowing.experiments.sweep.SweepResult` (``path``, ``n_runs``,
     ``executed``, ``reused``, ``elapsed_s``); pass it, or its ``path``, to :func:`robowing.fit`
@@ -57,7 +60,7 @@ def sweep(
     if seed is not None:
         p = p.with_seed(seed)
     path = check_output_file(out if out is not None else default_output(p), "out")
-    return run_sweep(p, path, workers=workers, resume=resume, force=force, progress=bool(progress))
+    return run_sweep(p, path, workers=workers, resume=resume, force=force, progress=bool(progress), viewer_rate=viewer_rate)
 
 
 def read_sweep(

@@ -29,6 +29,8 @@ def add_parser(sub) -> None:
     p.add_argument("--force", action="store_true", help="replace an existing output file and discard old parts (not with --resume)")
     p.add_argument("--aero", default=None, metavar="NAME", help="aerodynamic model of data/models/aero.toml for every run (default: the protocol's [rig] aero, else dickinson1999)")
     p.add_argument("--quiet", action="store_true", help="no progress line")
+    p.add_argument("--viewer-rate", default="auto", metavar="auto|full|HZ",
+                   help="samples of the viewer copies (/<run>/plot/...): auto (100 a stroke and every sample a plot's line needs to stay within 0.5%% of the channel's range), full (every sample) or a rate in Hz; the array channels keep every sample (default: %(default)s)")
     p.add_argument("--kinematics", default=None, metavar="FILE.ini", help="every run plays this FLUSI/WABBIT kinematics file (also the protocol's [rig] kinematics; docs/kinematics_files.md)")
     p.add_argument("--wing-shape", default=None, metavar="FILE.ini", help="every run's wing takes this FLUSI/WABBIT wing-shape outline (also [rig] wing_shape)")
     p.set_defaults(func=run)
@@ -98,7 +100,7 @@ def run(args) -> int:
     out = check_output_file(args.out if args.out is not None else default_output(protocol), "--out")
     try:
         with sigterm_as_interrupt():  # SIGTERM keeps the parts like Ctrl-C, and exits 143
-            result = run_sweep(protocol, out, workers=args.workers, resume=args.resume, force=args.force, progress=not args.quiet)
+            result = run_sweep(protocol, out, workers=args.workers, resume=args.resume, force=args.force, progress=not args.quiet, viewer_rate=args.viewer_rate)
     except KeyboardInterrupt as exc:
         parts = parts_dir(out)
         print(one_line(f"robowing sweep: {kept_runs(parts)} of {len(protocol.runs)} runs kept in {parts}; run again with --resume to finish"), file=sys.stderr)
