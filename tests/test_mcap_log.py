@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import re
 import shutil
 import subprocess
@@ -188,9 +189,11 @@ def test_messages_decode_with_the_protobuf_runtime_from_the_stored_schema(sweep_
     assert batches[0][2].dtype == "float32" and batches[0][2].first_row == 0
     inst = [(msg, m) for topic, msg, m in samples if topic.endswith("measured_Nmm")]
     torque = np.array([[m.roll, m.pitch, m.yaw] for _, m in inst])
-    assert np.array_equal(torque, rec.channels[TORQUE].astype(np.float32).astype(np.float64) * 1e3)
-    assert np.array_equal([m.t_s for _, m in inst], rec.t_s)
-    assert [msg.log_time for msg, _ in inst] == [round(t * 1e9) for t in rec.t_s]
+    # The viewer copy holds the samples a plot needs (log.display): a subset, at the stored values.
+    rows = np.searchsorted(rec.t_s, [m.t_s for _, m in inst])
+    assert np.array_equal([m.t_s for _, m in inst], rec.t_s[rows]) and rows[0] == 0 and rows[-1] == len(rec.t_s) - 1
+    assert np.array_equal(torque, rec.channels[TORQUE][rows].astype(np.float32).astype(np.float64) * 1e3)
+    assert [msg.log_time for msg, _ in inst] == [round(t * 1e9) for t in rec.t_s[rows]]
     # The stroke mean is a level line over the measured samples: its two ends, at the summary's value.
     means = [m for topic, _, m in samples if topic.endswith("mean_Nmm")]
     measured_t = rec.t_s[rec.channels["run/measured"]]
@@ -214,10 +217,11 @@ def test_rerun_decodes_the_pair_torque_to_numbers(sweep_file, records, rerun_cli
         col = batch.column(column).flatten()
         values.append(np.stack([col.field(a).to_numpy() for a in ("roll", "pitch", "yaw")], axis=1))
         times.append(batch.column("message_log_time").cast("int64").to_numpy())
-    got = np.concatenate(values)
-    assert got.dtype == np.float64
-    assert np.array_equal(got, records[1].channels[TORQUE].astype(np.float32).astype(np.float64) * 1e3)
-    assert np.array_equal(np.concatenate(times), np.round(records[1].t_s * 1e9).astype(np.int64))
+    got, t_ns = np.concatenate(values), np.concatenate(times)
+    rows = np.searchsorted(np.round(records[1].t_s * 1e9).astype(np.int64), t_ns)  # the samples the copy keeps (log.display)
+    assert got.dtype == np.float64 and rows[0] == 0 and rows[-1] == len(records[1].t_s) - 1
+    assert np.array_equal(got, records[1].channels[TORQUE][rows].astype(np.float32).astype(np.float64) * 1e3)
+    assert np.array_equal(t_ns, np.round(records[1].t_s[rows] * 1e9).astype(np.int64))
     check = subprocess.run([rerun_cli, "mcap", "check", str(sweep_file)], capture_output=True, text=True, timeout=60)
     assert check.returncode == 0, check.stdout + check.stderr
 
@@ -380,3 +384,90 @@ def test_an_encoding_that_does_not_give_the_values_back_is_not_used(tmp_path, me
     read = read_sweep(path).runs[0]
     for name in ("right/oil/gauge_V", "left/oil/wrench_sensor", "right/oil/wrench_sensor"):
         assert np.array_equal(read.channels[name], np.asarray(rec.channels[name]).astype(np.float32)), name
+
+
+def _digest(arr: np.ndarray) -> list:
+    import hashlib
+
+    return [str(arr.dtype), list(arr.shape), hashlib.sha256(np.ascontiguousarray(arr).tobytes()).hexdigest()]
+
+
+def test_a_format_2_file_still_reads_as_the_format_2_reader_read_it(tmp_path):
+    """``tests/data/sweep_format2.mcap``: a synthetic run and a measured one (ADC codes, sensor
+    wrenches recomputed on read) written by commit c9c2c0b's writer; ``sweep_format2.json`` holds
+    the SHA-256 of every array that commit's reader returned (``tests/data/make_sweep_format2.py``)."""
+    import hashlib
+    import json
+
+    expected = json.loads((FIXTURES / "sweep_format2.json").read_text())["runs"]
+    sweep = read_sweep(FIXTURES / "sweep_format2.mcap")
+    assert sweep.metadata["format"] == "robowing-sweep/2" and sweep.complete
+    assert sweep.run_ids == list(expected) == ["a", "roll-2Hz-105Hz"]
+    for run in sweep.runs:
+        want = expected[run.run_id]
+        assert hashlib.sha256(run.t_s.tobytes()).hexdigest() == want["t_s"]
+        assert sorted(run.channels) == sorted(k for k in want if k not in ("t_s", "_summary", "_encodings"))
+        for name, arr in run.channels.items():
+            assert _digest(arr) == want[name], name
+        assert hashlib.sha256(json.dumps(run.summary, sort_keys=True).encode()).hexdigest() == want["_summary"]
+        assert sorted(run.encodings) == want["_encodings"]
+    written = synthetic_record("a", 0, n=40)
+    for name, arr in written.channels.items():
+        assert np.array_equal(sweep.run("a").channels[name], _expected(arr)), name
+    alone = read_run(FIXTURES / "sweep_format2.mcap", "roll-2Hz-105Hz", channels=["left/oil/wrench_sensor"])
+    assert list(alone.channels) == ["left/oil/wrench_sensor"]
+    assert _digest(alone.channels["left/oil/wrench_sensor"]) == expected["roll-2Hz-105Hz"]["left/oil/wrench_sensor"]
+    # Written again (as robowing recover does), in format 3: the same arrays.
+    again = write_sweep(tmp_path / "f3.mcap", [mcap_log.as_recorded(r, sweep.run_info[r.run_id]) for r in sweep.runs], sweep.metadata)
+    reread = read_sweep(again)
+    assert reread.metadata["format"] == mcap_log.FORMAT == "robowing-sweep/3"
+    for run in reread.runs:
+        for name, arr in run.channels.items():
+            assert _digest(arr) == expected[run.run_id][name], name
+
+
+def test_channel_records_are_laid_out_as_the_mcap_package_writes_them():
+    from mcap.data_stream import RecordBuilder
+    from mcap.records import Channel
+
+    meta = {"run_id": "r", "channel": "pair/x_N", "unit": "N·m", "units": "roll:N·m,pitch:N·m", "empty": ""}
+    rb = RecordBuilder()
+    Channel(id=513, topic="/r/pair/x_N", message_encoding="protobuf", schema_id=2, metadata=dict(sorted(meta.items()))).write(rb)
+    assert log_writer._channel_record(513, 2, "/r/pair/x_N", meta) == rb.end()
+
+
+def test_pair_wrenches_are_stored_as_residuals_from_their_sums_and_read_back_exactly(tmp_path, measured_record):
+    path = write_sweep(tmp_path / "s.mcap", [measured_record], {"run_ids": [measured_record.run_id]})
+    meta = _channel_metadata(path)
+    for name in ("pair/torque_stroke_measured_Nm", "pair/force_stroke_measured_N", "pair/torque_stroke_true_Nm", "pair/force_stroke_true_N"):
+        assert meta[name]["stored_dtype"] == "int32" and "sum_of_json" in meta[name], name
+    terms = json.loads(meta["pair/torque_stroke_measured_Nm"]["sum_of_json"])
+    assert terms == [["right/measured/wrench_stroke", [3, 4, 5]], ["left/measured/wrench_stroke", [3, 4, 5]]]
+    read = read_sweep(path).runs[0]
+    for name in [n for n in meta if n.startswith("pair/")]:
+        exp = _expected(np.asarray(measured_record.channels[name]))
+        assert read.channels[name].dtype == exp.dtype and np.array_equal(read.channels[name].view(np.uint32), exp.view(np.uint32)), name
+    # The pair is the sum of the wings: what the residual stores is the rounding of that sum.
+    residual = mcap_log.layout.summed_residual(_expected(np.asarray(measured_record.channels["pair/torque_stroke_measured_Nm"])),
+                                                 mcap_log.layout.summed_prediction(read.channels, terms))
+    assert np.median(np.abs(residual)) <= 8 and np.percentile(np.abs(residual), 90) < 1e3  # a few units in the last place
+    # Asked for alone, its terms are read with it and dropped.
+    alone = read_run(path, measured_record.run_id, channels=["pair/torque_stroke_true_Nm"])
+    assert list(alone.channels) == ["pair/torque_stroke_true_Nm"]
+    assert np.array_equal(alone.channels["pair/torque_stroke_true_Nm"], read.channels["pair/torque_stroke_true_Nm"])
+
+
+def test_a_sum_whose_terms_are_missing_is_stored_as_its_values(tmp_path, measured_record):
+    import dataclasses
+
+    enc = dict(measured_record.encodings)
+    enc["pair/force_stroke_true_N"] = {"sum_of": [["right/true/nothing/wrench_stroke", [0, 1, 2]]]}
+    enc["pair/force_stroke_measured_N"] = {"sum_of": [["right/measured/wrench_stroke", [0, 1]]]}  # two columns for three
+    rec = dataclasses.replace(measured_record, encodings=enc)
+    path = write_sweep(tmp_path / "t.mcap", [rec], {"run_ids": [rec.run_id]})
+    meta = _channel_metadata(path)
+    assert "sum_of_json" not in meta["pair/force_stroke_true_N"] and meta["pair/force_stroke_true_N"]["stored_dtype"] == "float32"
+    assert "sum_of_json" not in meta["pair/force_stroke_measured_N"]
+    read = read_sweep(path).runs[0]
+    for name in ("pair/force_stroke_true_N", "pair/force_stroke_measured_N"):
+        assert np.array_equal(read.channels[name], _expected(np.asarray(rec.channels[name]))), name
