@@ -63,13 +63,15 @@ def display_step(t_s: np.ndarray, viewer_rate: str | float, freq_hz: float | Non
     if viewer_rate == "full" or len(t_s) < 2:
         return 1
     dt = float(t_s[-1] - t_s[0]) / (len(t_s) - 1)
-    if not dt > 0:
+    if not (math.isfinite(dt) and dt > 0):
         return 1
     if viewer_rate == "auto":
         if not (isinstance(freq_hz, (int, float)) and math.isfinite(freq_hz) and freq_hz > 0):
             return 1
-        return max(1, int(math.floor(1.0 / (freq_hz * dt * SAMPLES_PER_STROKE) + 1e-9)))
-    return max(1, int(math.ceil(1.0 / (float(viewer_rate) * dt) - 1e-9)))
+        step = 1.0 / (freq_hz * dt * SAMPLES_PER_STROKE)
+        return max(1, int(math.floor(step + 1e-9))) if math.isfinite(step) else 1
+    step = 1.0 / (float(viewer_rate) * dt)
+    return max(1, int(math.ceil(step - 1e-9))) if math.isfinite(step) else 1
 
 
 def display_rows(t_s: np.ndarray, values: np.ndarray, step: int, ends=(), tolerance: float = TOLERANCE) -> np.ndarray:

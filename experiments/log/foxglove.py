@@ -206,16 +206,20 @@ def message_class(schema: str):
 # -- column-wise wire format -------------------------------------------------------------------
 
 
-def _varints(values: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """(bytes (n, 10) uint8, lengths (n,)) of the base-128 varints of ``values`` (uint64)."""
+def _varints(values: np.ndarray) -> tuple[np.ndarray, np.ndarray | int]:
+    """(bytes (n, w) uint8, lengths (n,), or an int when every varint takes w bytes) of the
+    base-128 varints of ``values`` (uint64), w the longest."""
     v = np.asarray(values, dtype=np.uint64)
-    shifts = np.arange(10, dtype=np.uint64) * np.uint64(7)
-    groups = ((v[:, None] >> shifts) & np.uint64(0x7F)).astype(np.uint8)
     # A varint has one byte per 7 bits: 1 + the number of 7-bit boundaries at or below v
     # (exact integer comparisons, no float log2).
-    lengths = 1 + np.count_nonzero(v[:, None] >= _VARINT_STEPS[None, :], axis=1).astype(np.int64)
-    more = np.arange(10)[None, :] < (lengths[:, None] - 1)
-    groups[more] |= 0x80
+    top = int(v.max()) if v.size else 0
+    width = 1 + int(np.count_nonzero(top >= _VARINT_STEPS))
+    lengths = 1 + np.count_nonzero(v[:, None] >= _VARINT_STEPS[None, : width - 1], axis=1).astype(np.int64) if width > 1 else 1
+    groups = ((v[:, None] >> (np.arange(width, dtype=np.uint64) * np.uint64(7))) & np.uint64(0x7F)).astype(np.uint8)
+    if width > 1:
+        groups[np.arange(width)[None, :] < (np.reshape(lengths, (-1, 1)) - 1)] |= 0x80
+        if lengths.min() == width:
+            lengths = width
     return groups, lengths
 
 
@@ -240,25 +244,32 @@ def _key(number: int, wire_type: int) -> bytes:
 class Columns:
     """``n`` protobuf messages of one layout, built field by field, every message at once.
 
-    Each piece is a block of bytes ``(n, width)`` of which the first ``lengths[i]`` are row
-    i's; a message is its pieces' valid bytes in order. Fields are written in field-number
-    order, every field present (explicit zeros are valid proto3), so decoders read the usual
-    messages.
+    Each piece is either bytes that every message shares (a key, a string field: kept once, and
+    consecutive ones merged) or a block of bytes ``(n, width)`` of which the first
+    ``lengths[i]`` are row i's; a message is its pieces' valid bytes in order. Fields are
+    written in field-number order, every field present (explicit zeros are valid proto3), so
+    decoders read the usual messages. :meth:`tobytes` lays all the pieces side by side in one
+    ``(n, total width)`` array and keeps the valid bytes: a handful of numpy calls per message
+    layout, whatever the number of fields.
     """
 
     def __init__(self, n: int):
         self.n = n
-        self.pieces: list[tuple[np.ndarray, np.ndarray]] = []
+        #: (block (n, w) uint8 or None, shared bytes (for block None), lengths: int or (n,) int64)
+        self.pieces: list[tuple[np.ndarray | None, bytes, np.ndarray | int]] = []
 
     def _add(self, block: np.ndarray, lengths: np.ndarray | int) -> None:
         block = np.ascontiguousarray(block, dtype=np.uint8).reshape(self.n, -1)
         # A piece of one width in every message keeps its length as an int (most pieces: keys,
         # fixed-width values); an array only where the rows differ.
-        self.pieces.append((block, int(lengths) if np.ndim(lengths) == 0 else np.asarray(lengths, dtype=np.int64)))
+        self.pieces.append((block, b"", int(lengths) if np.ndim(lengths) == 0 else np.asarray(lengths, dtype=np.int64)))
 
     def raw(self, data: bytes) -> "Columns":
         """The same bytes in every message."""
-        self._add(np.broadcast_to(np.frombuffer(data, dtype=np.uint8), (self.n, len(data))), len(data))
+        if self.pieces and self.pieces[-1][0] is None:
+            _, shared, _ = self.pieces.pop()
+            data = shared + data
+        self.pieces.append((None, bytes(data), len(data)))
         return self
 
     def varint(self, number: int, values) -> "Columns":
@@ -267,9 +278,21 @@ class Columns:
         return self
 
     def double(self, number: int, values) -> "Columns":
-        self.raw(_key(number, 1))
-        v = np.ascontiguousarray(np.broadcast_to(np.asarray(values, dtype="<f8"), (self.n,)))
-        self._add(v.view(np.uint8).reshape(self.n, 8), 8)
+        return self._fixed64(number, np.asarray(values, dtype=np.float64).reshape(-1, 1) if np.ndim(values) else np.full((self.n, 1), float(values)))
+
+    def _fixed64(self, first: int, values: np.ndarray) -> "Columns":
+        """Fields first, first + 1, … (wire type 1) from the columns of ``values`` (n, k): one
+        block of k keys and doubles."""
+        k = values.shape[1]
+        if first + k - 1 > 15:  # keys of two bytes and more: field by field
+            for j in range(k):
+                self.raw(_key(first + j, 1))
+                self._add(np.ascontiguousarray(np.broadcast_to(values[:, j], (self.n,)), dtype="<f8").view(np.uint8).reshape(self.n, 8), 8)
+            return self
+        block = np.empty((self.n, k, 9), dtype=np.uint8)
+        block[:, :, 0] = [((first + j) << 3) | 1 for j in range(k)]  # one-byte keys: fields 1-15
+        block[:, :, 1:] = np.ascontiguousarray(np.broadcast_to(values, (self.n, k)), dtype="<f8").view(np.uint8).reshape(self.n, k, 8)
+        self.pieces.append((block.reshape(self.n, 9 * k), b"", 9 * k))
         return self
 
     def doubles(self, first: int, values: np.ndarray, single: bool = True) -> "Columns":
@@ -280,9 +303,7 @@ class Columns:
         values = np.asarray(values, dtype=np.float64).reshape(self.n, -1)
         if single:
             values = values.astype(np.float32).astype(np.float64)
-        for k in range(values.shape[1]):
-            self.double(first + k, values[:, k])
-        return self
+        return self._fixed64(first, values)
 
     def string(self, number: int, text: str) -> "Columns":
         data = text.encode()
@@ -291,33 +312,49 @@ class Columns:
     def message(self, number: int, sub: "Columns") -> "Columns":
         """Field ``number`` holding the messages ``sub`` (same n)."""
         self.raw(_key(number, 2))
-        self._add(*_varints(sub.lengths()))
-        self.pieces += sub.pieces
+        lengths = sub.lengths()
+        if np.ndim(lengths) == 0:
+            self.raw(varint(int(lengths)))
+        else:
+            self._add(*_varints(lengths))
+        for piece in sub.pieces:
+            if piece[0] is None:
+                self.raw(piece[1])
+            else:
+                self.pieces.append(piece)
         return self
 
     def lengths(self) -> np.ndarray:
         """(n,) the byte length of each message."""
-        total = np.zeros(self.n, dtype=np.int64)
-        for _, lens in self.pieces:
-            total += lens
+        fixed = sum(lens for _, _, lens in self.pieces if isinstance(lens, int))
+        total = np.full(self.n, fixed, dtype=np.int64)
+        for _, _, lens in self.pieces:
+            if not isinstance(lens, int):
+                total += lens
         return total
 
     def prefix(self, block: np.ndarray) -> "Columns":
         """Put fixed-width bytes ``block`` (n, w) before every message (an MCAP record header)."""
         block = np.ascontiguousarray(block, dtype=np.uint8).reshape(self.n, -1)
-        self.pieces.insert(0, (block, np.full(self.n, block.shape[1], dtype=np.int64)))
+        self.pieces.insert(0, (block, b"", np.full(self.n, block.shape[1], dtype=np.int64)))
         return self
 
     def tobytes(self) -> bytes:
         """The n messages, concatenated."""
-        blocks = np.concatenate([b for b, _ in self.pieces], axis=1)
-        if all(isinstance(lens, int) and lens == b.shape[1] for b, lens in self.pieces):
-            return blocks.tobytes()  # every byte of every piece is valid
-        valid = np.concatenate([
-            np.broadcast_to(np.arange(b.shape[1]) < lens, b.shape) if isinstance(lens, int) else np.arange(b.shape[1])[None, :] < lens[:, None]
-            for b, lens in self.pieces
-        ], axis=1)  # fmt: skip
-        return blocks[valid].tobytes()
+        widths = [len(shared) if block is None else block.shape[1] for block, shared, _ in self.pieces]
+        out = np.empty((self.n, sum(widths)), dtype=np.uint8)
+        at, variable = 0, []
+        for (block, shared, lens), w in zip(self.pieces, widths):
+            out[:, at : at + w] = np.frombuffer(shared, dtype=np.uint8) if block is None else block
+            if not (isinstance(lens, int) and lens == w):
+                variable.append((at, w, lens))
+            at += w
+        if not variable:
+            return out.tobytes()  # every byte of every piece is valid
+        valid = np.ones(out.shape, dtype=bool)
+        for at, w, lens in variable:
+            valid[:, at : at + w] = np.arange(w)[None, :] < np.reshape(lens, (-1, 1))
+        return out[valid].tobytes()
 
 
 def timestamp(cols_n: int, t_ns: np.ndarray) -> Columns:

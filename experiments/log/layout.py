@@ -134,6 +134,17 @@ _SUFFIX_UNITS = (("_rad_s", "rad/s"), ("_m_s", "m/s"), ("_Nm", "N·m"), ("_rad",
 
 
 def channel_units(name: str, shape) -> dict[str, str]:
+    """See :func:`_channel_units` (cached: every run of a sweep asks for the same ~50 names)."""
+    width = int(np.prod(shape[1:])) if len(shape) > 1 else 1
+    return dict(_channel_units(name, width))
+
+
+@functools.lru_cache(maxsize=4096)
+def _channel_units(name: str, width: int) -> tuple[tuple[str, str], ...]:
+    return tuple(_units_of(name, (0, width)).items())
+
+
+def _units_of(name: str, shape) -> dict[str, str]:
     """Channel-metadata entries naming the units of array channel ``name`` of ``shape``:
     ``unit`` (one line), and for a vector channel ``components`` and ``units`` (one
     ``component:unit`` per column, comma-separated) — a wrench's columns are

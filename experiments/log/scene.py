@@ -30,7 +30,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from robowing.experiments.log.foxglove import FRAME_TRANSFORM, SCENE_UPDATE, Columns, message_class, quaternions_xyzw, timestamp
+from robowing.experiments.log.foxglove import FRAME_TRANSFORM, SCENE_UPDATE, Columns, message_class, quaternions_xyzw, timestamp, varint
 
 __all__ = ["DISPLAY_RATE_HZ", "SceneChannel", "run_scene", "wing_mesh", "force_arrow_scale_m_per_N", "SCENE_TOPICS", "frame_ids",
            "transform_messages", "arrow_entities", "split_messages", "add_line", "add_axes", "add_wing"]
@@ -192,42 +192,94 @@ def add_wing(update, frame_id: str, entity_id: str, wing, rgba, metadata) -> Non
     add_line(e, np.concatenate([le, te[::-1], le[:1]]), (0.9, 0.9, 0.9, 1.0), 0.004 * R)
 
 
-def _mesh_update(run_id: str, wing, amplitude_rad: float, scale_m_per_N: float) -> bytes:
-    """The ``foxglove.SceneUpdate`` of the run's fixed geometry (see the module docstring)."""
+def _mesh_update(run_id: str, wing, amplitude_rad: float, scale_m_per_N: float, wing_key=None) -> bytes:
+    """The ``foxglove.SceneUpdate`` of the run's fixed geometry (see the module docstring).
+
+    Each entity is its head (frame, id, frame lock, metadata: fields 2–6, which name the run and
+    its force scale) and its primitives (fields 7 on: the same for every run of a wing and
+    stroke amplitude, built once per process for ``wing_key``): deterministic serialization
+    writes fields in number order, so the two serialized apart and joined are the message."""
     fr = frame_ids(run_id)
-    update = message_class(SCENE_UPDATE)()
     R = wing.length_m
     meta = [("units", "m"), ("wing_length_m", repr(R)), ("force_scale_m_per_N", repr(scale_m_per_N))]
+    heads = [(fr[f"{side}_wing"], f"{side}_wing", [("frame", f"wing W ({side}): x_w to the leading edge, y_w outboard along the span"), *meta]) for side in _SIDES]
+    heads.append((fr["stroke_plane"], "stroke_plane", [("frame", "stroke plane S: x_s forward (roll), y_s right (pitch), z_s down (yaw)")]))
+    heads.append(("lab", "lab_axes", [("frame", "lab L: x forward along the tank, y right, z down")]))
+    tails = _mesh_primitives(wing_key, amplitude_rad) if wing_key is not None else _build_mesh_primitives(wing, amplitude_rad)
+    entity_class = message_class("foxglove.SceneEntity")
+    out = []
+    for (frame_id, entity_id, metadata), tail in zip(heads, tails, strict=True):
+        head = entity_class(frame_id=frame_id, id=entity_id, frame_locked=True)
+        for k, v in metadata:
+            head.metadata.add(key=k, value=v)
+        body = head.SerializeToString(deterministic=True) + tail
+        out.append(b"\x12" + varint(len(body)) + body)  # SceneUpdate.entities, field 2
+    return b"".join(out)
+
+
+_MESH_CACHE: dict = {}
+
+
+def _mesh_primitives(wing_key, amplitude_rad: float) -> tuple[bytes, ...]:
+    """:func:`_build_mesh_primitives` of the wing ``wing_key`` names (``_load_wing``), once per
+    process for each wing file and amplitude."""
+    key = (wing_key, float(amplitude_rad))
+    if key not in _MESH_CACHE:
+        if len(_MESH_CACHE) >= 64:
+            _MESH_CACHE.clear()
+        _MESH_CACHE[key] = _build_mesh_primitives(_WINGS[wing_key], amplitude_rad)
+    return _MESH_CACHE[key]
+
+
+def _build_mesh_primitives(wing, amplitude_rad: float) -> tuple[bytes, ...]:
+    """The serialized primitives (``SceneEntity`` fields 7 on) of the mesh's entities: the right
+    wing, the left wing, the stroke plane, the lab axes."""
+    update = message_class(SCENE_UPDATE)()
+    R = wing.length_m
     for side in _SIDES:
-        frame_note = ("frame", f"wing W ({side}): x_w to the leading edge, y_w outboard along the span")
-        add_wing(update, fr[f"{side}_wing"], f"{side}_wing", wing, _WING_RGBA[side], [frame_note, *meta])
-    plane = update.entities.add(frame_id=fr["stroke_plane"], id="stroke_plane", frame_locked=True)
-    plane.metadata.add(key="frame", value="stroke plane S: x_s forward (roll), y_s right (pitch), z_s down (yaw)")
+        add_wing(update, "", "", wing, _WING_RGBA[side], [])
+    plane = update.entities.add()
     a = np.linspace(0.0, 2.0 * np.pi, 145)
     b = np.linspace(-amplitude_rad, amplitude_rad, 61)
     add_line(plane, R * np.stack([np.cos(a), np.sin(a), 0 * a], -1), (0.5, 0.5, 0.5, 1.0), 0.004 * R)
     for sign in (1.0, -1.0):  # the tip's stroke arcs, right then left wing
         add_line(plane, R * np.stack([np.sin(b), sign * np.cos(b), 0 * b], -1), (0.8, 0.8, 0.3, 1.0), 0.006 * R)
     add_axes(plane, 0.8 * R, 0.01 * R)
-    lab = update.entities.add(frame_id="lab", id="lab_axes", frame_locked=True)
-    lab.metadata.add(key="frame", value="lab L: x forward along the tank, y right, z down")
-    add_axes(lab, 0.3 * R, 0.01 * R)
-    return update.SerializeToString(deterministic=True)
+    add_axes(update.entities.add(), 0.3 * R, 0.01 * R)
+    for e in update.entities:
+        for f in ("frame_id", "id", "frame_locked"):
+            e.ClearField(f)
+    return tuple(e.SerializeToString(deterministic=True) for e in update.entities)
+
+
+#: Wings loaded in this process: (path, device, inode, size, mtime) -> Wing.
+_WINGS: dict = {}
 
 
 def _load_wing(condition: dict):
-    """The run's wing (``condition["wing"]``: a ``data/wings`` name or a path), or None when it
-    does not load here."""
+    """(the run's wing, its key) — ``condition["wing"]``: a ``data/wings`` name or a path — or
+    (None, None) when it does not load here. Read once per process for each version of its
+    file (the key holds the file's identity, size and modification time)."""
     name = condition.get("wing")
     if not isinstance(name, str):
-        return None
+        return None, None
+    import os
+
     from robowing.kinematics.config import InputError, resolve_data_path
     from robowing.rig.wing import load_wing
 
     try:
-        return load_wing(resolve_data_path(name, "wings"))
+        path = resolve_data_path(name, "wings")
+        st = os.stat(path)
+        key = (str(path), st.st_dev, st.st_ino, st.st_size, st.st_mtime_ns)
+        if key not in _WINGS:
+            if len(_WINGS) >= 64:
+                _WINGS.clear()
+                _MESH_CACHE.clear()
+            _WINGS[key] = load_wing(path)
+        return _WINGS[key], key
     except (InputError, OSError, ValueError):
-        return None
+        return None, None
 
 
 def _gather(blob: bytes, starts: np.ndarray, lengths: np.ndarray) -> bytes:
@@ -276,12 +328,12 @@ def run_scene(run_id: str, t_s: np.ndarray, channels: dict, condition: dict, *, 
         times[order], data, lengths[order],
     )]  # fmt: skip
 
-    wing = _load_wing(condition)
+    wing, wing_key = _load_wing(condition)
     if wing is None:  # the frames only: the meshes and the arrows' anchor need the planform
         return out
     forces = {side: _stored(channels[f"{side}/measured/wrench_stroke"])[rows, :3] for side in _SIDES if f"{side}/measured/wrench_stroke" in channels}
     scale = force_arrow_scale_m_per_N(forces.values(), wing.length_m)
-    mesh = _mesh_update(run_id, wing, float(np.max(np.abs(phi))), scale)
+    mesh = _mesh_update(run_id, wing, float(np.max(np.abs(phi))), scale, wing_key)
     out.append(SceneChannel(f"/{run_id}/3d/wings", SCENE_UPDATE, base | {"unit": "m", "wing": wing.name}, np.zeros(1, np.uint64), mesh, np.array([len(mesh)])))
     if forces:
         r_ref = wing.r2_hat * wing.length_m

@@ -32,7 +32,7 @@ from robowing.experiments.log.display import TOLERANCE, check_viewer_rate, displ
 from robowing.experiments.output_files import atomic_output
 from robowing.experiments.log import foxglove
 from robowing.experiments.log.scene import run_scene
-from robowing.experiments.log.schemas import ARRAY_BATCH, AXIS_SAMPLE, FILTERS, VECTOR_SAMPLE, encode_batch, file_descriptor_set, pack_values, packed_variants
+from robowing.experiments.log.schemas import ARRAY_BATCH, AXIS_SAMPLE, FILTERS, VECTOR_SAMPLE, encode_batch, file_descriptor_set, pack_smallest
 from robowing.experiments.record import RunRecord
 from robowing.kinematics.config import InputError
 
@@ -108,19 +108,15 @@ _CHOICE_ROWS = 256
 
 
 def _packed_batch(zstd, first_row: int, rows: np.ndarray, t0_s: float, stored: str) -> bytes:
-    """The batch packed the way (``log.schemas.FILTERS``) that compresses smaller, measured on
-    :data:`_CHOICE_ROWS` rows from its middle (the start is the wing at rest; measured on the
-    default sweep, 1.3 % more bytes than compressing every channel every way, at a fortieth of
-    the cost): the first difference helps smooth signals (the filtered measurement), the second
-    and third the smoother ones (the true wrenches, the kinematics), and the gauges' noise
-    wants few."""
+    """The batch packed the way (``log.schemas.FILTERS``) whose values need the fewest bits on
+    :data:`_CHOICE_ROWS` rows from its middle (the start is the wing at rest):
+    ``log.schemas.pack_smallest``. The first difference suits the filtered measurement, the
+    second and third the smoother signals (the true wrenches, the kinematics), and the gauges'
+    noise wants few. (``zstd``: unused, kept for callers.)"""
     if stored == "bool":
         return encode_batch(first_row, rows, t0_s, stored)
-    values = np.asarray(rows, dtype=stored)
-    mid = max(0, (len(values) - _CHOICE_ROWS) // 2)
-    sample = packed_variants(values[mid : mid + _CHOICE_ROWS])
-    best = min(FILTERS, key=lambda f: (len(zstd.compress(sample[f])), FILTERS.index(f)))
-    return encode_batch(first_row, values, t0_s, stored, best, pack_values(values, best))
+    best, packed = pack_smallest(rows, stored, _CHOICE_ROWS)
+    return encode_batch(first_row, rows, t0_s, stored, best, packed)
 
 
 def _channel_record(cid: int, schema_id: int, topic: str, metadata: Mapping[str, str]) -> bytes:
