@@ -104,7 +104,7 @@ def _message_index(channel_id: int, times_ns: np.ndarray, offsets: np.ndarray) -
 
 
 #: Rows of a batch the packing is chosen on (see :func:`_packed_batch`).
-_CHOICE_ROWS = 256
+_CHOICE_ROWS = 128
 
 
 def _packed_batch(zstd, first_row: int, rows: np.ndarray, t0_s: float, stored: str) -> bytes:
