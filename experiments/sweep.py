@@ -400,7 +400,7 @@ def _prepare_parts(parts: Path, digest: str, resume: bool, force: bool) -> None:
                 same = False
             if not same:
                 raise InputError(
-                    f"{parts}: these parts belong to another protocol, seed or software version; use --force to start over"
+                    f"{parts}: these parts belong to another protocol, seed or software version (or viewer rate); use --force to start over"
                 )
             return
     elif force:
@@ -549,7 +549,7 @@ def _finished(protocol: Protocol, out: Path, run_fn: RunFunction, t0: float, vie
         raise InputError(f"{exc}; use --force to run the sweep again") from None
     ours = json.loads(to_json(_metadata(protocol, run_fn, viewer_rate)))  # as the file stores it (lists, not tuples)
     if to_json({k: sweep.metadata.get(k) for k in ours}) != to_json(ours):
-        raise InputError(f"{out}: exists and holds another protocol, seed or software version; use --force to replace it, or choose another --out")
+        raise InputError(f"{out}: exists and holds another protocol, seed or software version (or viewer rate); use --force to replace it, or choose another --out")
     return SweepResult(path=out, n_runs=len(protocol.runs), reused=list(sweep.run_ids), elapsed_s=time.perf_counter() - t0, already_complete=True)
 
 

@@ -152,6 +152,17 @@ def test_resume_refuses_parts_of_another_seed(tmp_path, protocol):
         run_sweep(protocol.with_seed(12), out, executor=SerialExecutor(), resume=True, run_fn=synthetic_run, progress=False)
 
 
+def test_resume_refuses_parts_of_another_viewer_rate_and_a_part_writes_the_sweeps_rate(tmp_path, protocol):
+    out = tmp_path / "rate.mcap"
+    with pytest.raises(KeyboardInterrupt):
+        run_sweep(protocol, out, executor=InterruptAfter(SerialExecutor(), 1), run_fn=synthetic_run, progress=False, viewer_rate="full")
+    assert read_sweep(parts_dir(out) / "00000.mcap", channels=()).metadata["viewer_rate"] == "full"
+    with pytest.raises(InputError, match="another protocol, seed or software version .or viewer rate."):
+        run_sweep(protocol, out, executor=SerialExecutor(), resume=True, run_fn=synthetic_run, progress=False)
+    result = run_sweep(protocol, out, executor=SerialExecutor(), resume=True, run_fn=synthetic_run, progress=False, viewer_rate="full")
+    assert len(result.reused) == 1 and read_sweep(out, channels=()).metadata["viewer_rate"] == "full"
+
+
 def test_a_failing_run_names_itself_and_keeps_the_others(tmp_path, protocol):
     out = tmp_path / "fail.mcap"
     with pytest.raises(InputError, match=r"run yaw-spin-0.3Hz-8dps: the yaw gimbal is jammed"):

@@ -6,6 +6,7 @@ parameter, the seeds and the software version as file metadata. ``docs/log_forma
 user's description of the layout; this docstring is the implementer's. The code lives in one
 module per concept: ``log.schemas`` (the protobuf messages and their wire format),
 ``log.layout`` (what writer and reader agree on: names, encodings, ``LogError``),
+``log.display`` (which samples the viewer copies keep),
 ``log.writer`` (``SweepWriter``, ``write_sweep``) and ``log.reader`` (``read_sweep``,
 ``read_run``). Import from here.
 
@@ -22,7 +23,7 @@ Layout (one MCAP file, zstd chunks, chunk and message indexes, CRCs on everythin
   its own simulated time from 0 (``log_time`` = ``publish_time`` = simulated time in ns): its
   channel records; the chunks of its array channels (``ArrayBatch``; the time base is the
   float64 channel ``t_s``); the chunks of its viewer channels (``/<run_id>/plot/...``, one
-  sample message per sample: :data:`PLOT_CHANNELS`, :data:`PLOT_MEANS`); and last a metadata
+  sample message per kept sample: :data:`PLOT_CHANNELS`, :data:`PLOT_MEANS`); and last a metadata
   record ``robowing.run/<run_id>`` (condition, summary, seed, channel list). That record closes
   the run. Both metadata records end in a ``crc32`` entry (``log.layout.CRC_KEY``); a run's
   covers its channel records and its closing entries, so with the chunks' own CRCs a run counts
@@ -51,6 +52,14 @@ ADC's integer codes with their quantum, and the calibrated sensor wrench is not 
 recomputed on read from them, its bias and calibration matrix (``RunRecord.encodings``, used by
 the writer only where it gives back the float32 value bit for bit); the stroke means' viewer
 lines are their two ends. The reader returns exactly what format 1 returned.
+
+Format 3 (``robowing-sweep/3``; formats 1 and 2 read as before). The packings include the
+second and third differences, chosen per batch by the bits their values need
+(``log.schemas.pack_smallest``); the pair wrenches are stored as the difference of their float32
+bits from the sum of their logged terms (``{"sum_of": ...}`` in ``RunRecord.encodings``, exact);
+the viewer copies hold the samples a plot's line needs to stay within 0.5 % of the channel's
+range (``log.display``; ``viewer_rate`` in the sweep's metadata, ``"full"`` keeps every
+sample). The reader returns exactly what format 2 returned.
 
 Speed. The paper's sweep holds ~5·10⁵ viewer samples. The per-message MCAP records and the
 protobuf wire format of the messages are written here with numpy, whole arrays at a time, and the
