@@ -426,6 +426,15 @@ def test_a_format_2_file_still_reads_as_the_format_2_reader_read_it(tmp_path):
             assert _digest(arr) == expected[run.run_id][name], name
 
 
+def test_chunk_records_are_laid_out_as_the_mcap_package_writes_them():
+    from mcap.data_stream import RecordBuilder
+    from mcap.records import Chunk
+
+    rb = RecordBuilder()
+    Chunk(message_start_time=5, message_end_time=2**40, uncompressed_size=1234, uncompressed_crc=0xDEADBEEF, compression="zstd", data=b"xyz" * 7).write(rb)
+    assert log_writer._chunk_head(5, 2**40, 1234, 0xDEADBEEF, 21) + b"xyz" * 7 == rb.end()
+
+
 def test_channel_records_are_laid_out_as_the_mcap_package_writes_them():
     from mcap.data_stream import RecordBuilder
     from mcap.records import Channel

@@ -21,7 +21,7 @@ import numpy as np
 import zstandard
 from mcap.data_stream import RecordBuilder
 from mcap.opcode import Opcode
-from mcap.records import Chunk, ChunkIndex, DataEnd, Footer, Header, Metadata, MetadataIndex, Schema, SummaryOffset
+from mcap.records import ChunkIndex, DataEnd, Footer, Header, Metadata, MetadataIndex, Schema, SummaryOffset
 
 from robowing.experiments.log.layout import (
     LogError, FORMAT, MAGIC, MAX_CHANNEL_ID, MEASURED_CHANNEL, MESSAGE_HEADER, PLOT_CHANNELS, PLOT_MEANS, RUN_METADATA,
@@ -117,6 +117,14 @@ def _packed_batch(zstd, first_row: int, rows: np.ndarray, t0_s: float, stored: s
         return encode_batch(first_row, rows, t0_s, stored)
     best, packed = pack_smallest(rows, stored, _CHOICE_ROWS)
     return encode_batch(first_row, rows, t0_s, stored, best, packed)
+
+
+def _chunk_head(t0: int, t1: int, uncompressed_size: int, uncompressed_crc: int, compressed_size: int) -> bytes:
+    """An MCAP zstd chunk record up to its compressed records (opcode, length, times, sizes, CRC,
+    compression, the records' length), as ``mcap.records.Chunk.write`` lays it out (tested byte
+    for byte): the compressed bytes are written after it, never copied into a record buffer."""
+    body = struct.pack("<QQQII", t0, t1, uncompressed_size, uncompressed_crc, 4) + b"zstd" + struct.pack("<Q", compressed_size)
+    return struct.pack("<BQ", Opcode.CHUNK, len(body) + compressed_size) + body
 
 
 def _channel_record(cid: int, schema_id: int, topic: str, metadata: Mapping[str, str]) -> bytes:
@@ -346,14 +354,11 @@ class SweepWriter:
         t0, t1 = int(all_t.min()), int(all_t.max())
         self._end_time = max(self._end_time, t1)
         compressed = self._zstd.compress(records)
-        rb = RecordBuilder()
-        Chunk(
-            message_start_time=t0, message_end_time=t1, uncompressed_size=len(records),
-            uncompressed_crc=zlib.crc32(records), compression="zstd", data=compressed,
-        ).write(rb)  # fmt: skip
-        chunk = rb.end()
+        chunk = _chunk_head(t0, t1, len(records), zlib.crc32(records), len(compressed))
         start = self._pos
         self._write(chunk)
+        self._write(compressed)
+        chunk_length = len(chunk) + len(compressed)
         index_start = self._pos
         offsets = {}
         blobs = []
@@ -364,7 +369,7 @@ class SweepWriter:
             at += len(blob)
             blobs.append(blob)
         self._write(b"".join(blobs))
-        self._chunk_index(t0, t1, start, len(chunk), offsets, self._pos - index_start, len(compressed), len(records))
+        self._chunk_index(t0, t1, start, chunk_length, offsets, self._pos - index_start, len(compressed), len(records))
 
     def _chunk_index(self, t0, t1, start, chunk_length, offsets, index_length, compressed_size, uncompressed_size) -> None:
         self._summary_record(
