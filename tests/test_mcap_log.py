@@ -435,6 +435,17 @@ def test_chunk_records_are_laid_out_as_the_mcap_package_writes_them():
     assert log_writer._chunk_head(5, 2**40, 1234, 0xDEADBEEF, 21) + b"xyz" * 7 == rb.end()
 
 
+def test_chunk_index_records_are_laid_out_as_the_mcap_package_writes_them():
+    from mcap.data_stream import RecordBuilder
+    from mcap.records import ChunkIndex
+
+    offsets = {7: 1000, 3: 2**33, 65535: 5}
+    rb = RecordBuilder()
+    ChunkIndex(message_start_time=1, message_end_time=2**41, chunk_start_offset=99, chunk_length=12345, message_index_offsets=offsets,
+               message_index_length=321, compression="zstd", compressed_size=777, uncompressed_size=8888).write(rb)  # fmt: skip
+    assert log_writer._chunk_index_record(1, 2**41, 99, 12345, offsets, 321, 777, 8888) == rb.end()
+
+
 def test_channel_records_are_laid_out_as_the_mcap_package_writes_them():
     from mcap.data_stream import RecordBuilder
     from mcap.records import Channel

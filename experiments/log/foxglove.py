@@ -312,9 +312,9 @@ class Columns:
     def message(self, number: int, sub: "Columns") -> "Columns":
         """Field ``number`` holding the messages ``sub`` (same n)."""
         self.raw(_key(number, 2))
-        lengths = sub.lengths()
-        if np.ndim(lengths) == 0:
-            self.raw(varint(int(lengths)))
+        lengths = sub._length()
+        if isinstance(lengths, int):  # every message of sub has this length: one shared varint
+            self.raw(varint(lengths))
         else:
             self._add(*_varints(lengths))
         for piece in sub.pieces:
@@ -323,6 +323,17 @@ class Columns:
             else:
                 self.pieces.append(piece)
         return self
+
+    def _length(self) -> np.ndarray | int:
+        """The byte length of each message: an int when they all have it, else (n,)."""
+        fixed = sum(lens for _, _, lens in self.pieces if isinstance(lens, int))
+        variable = [lens for _, _, lens in self.pieces if not isinstance(lens, int)]
+        if not variable:
+            return fixed
+        total = fixed + variable[0]
+        for lens in variable[1:]:
+            total = total + lens
+        return total
 
     def lengths(self) -> np.ndarray:
         """(n,) the byte length of each message."""

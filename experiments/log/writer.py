@@ -21,7 +21,7 @@ import numpy as np
 import zstandard
 from mcap.data_stream import RecordBuilder
 from mcap.opcode import Opcode
-from mcap.records import ChunkIndex, DataEnd, Footer, Header, Metadata, MetadataIndex, Schema, SummaryOffset
+from mcap.records import DataEnd, Footer, Header, Metadata, MetadataIndex, Schema, SummaryOffset
 
 from robowing.experiments.log.layout import (
     LogError, FORMAT, MAGIC, MAX_CHANNEL_ID, MEASURED_CHANNEL, MESSAGE_HEADER, PLOT_CHANNELS, PLOT_MEANS, RUN_METADATA,
@@ -125,6 +125,18 @@ def _chunk_head(t0: int, t1: int, uncompressed_size: int, uncompressed_crc: int,
     for byte): the compressed bytes are written after it, never copied into a record buffer."""
     body = struct.pack("<QQQII", t0, t1, uncompressed_size, uncompressed_crc, 4) + b"zstd" + struct.pack("<Q", compressed_size)
     return struct.pack("<BQ", Opcode.CHUNK, len(body) + compressed_size) + body
+
+
+def _chunk_index_record(t0, t1, start, chunk_length, offsets: Mapping[int, int], index_length, compressed_size, uncompressed_size) -> bytes:
+    """An MCAP chunk index record (zstd), as ``mcap.records.ChunkIndex.write`` lays it out
+    (tested byte for byte), the message-index offsets in ``offsets``' order."""
+    entries = np.empty(len(offsets), dtype=[("id", "<u2"), ("offset", "<u8")])
+    entries["id"], entries["offset"] = list(offsets.keys()), list(offsets.values())
+    body = (
+        struct.pack("<QQQQI", t0, t1, start, chunk_length, entries.nbytes) + entries.tobytes()
+        + struct.pack("<QI", index_length, 4) + b"zstd" + struct.pack("<QQ", compressed_size, uncompressed_size)
+    )  # fmt: skip
+    return struct.pack("<BQ", Opcode.CHUNK_INDEX, len(body)) + body
 
 
 def _channel_record(cid: int, schema_id: int, topic: str, metadata: Mapping[str, str]) -> bytes:
@@ -372,14 +384,8 @@ class SweepWriter:
         self._chunk_index(t0, t1, start, chunk_length, offsets, self._pos - index_start, len(compressed), len(records))
 
     def _chunk_index(self, t0, t1, start, chunk_length, offsets, index_length, compressed_size, uncompressed_size) -> None:
-        self._summary_record(
-            Opcode.CHUNK_INDEX,
-            ChunkIndex(
-                message_start_time=t0, message_end_time=t1, chunk_start_offset=start, chunk_length=chunk_length,
-                message_index_offsets=offsets, message_index_length=index_length,
-                compression="zstd", compressed_size=compressed_size, uncompressed_size=uncompressed_size,
-            )
-        )  # fmt: skip
+        self._summary[Opcode.CHUNK_INDEX].write(_chunk_index_record(t0, t1, start, chunk_length, offsets, index_length, compressed_size, uncompressed_size))
+        self._counts[Opcode.CHUNK_INDEX] += 1
 
     # -- runs -----------------------------------------------------------------------------
     def copy_run(self, part) -> str:
