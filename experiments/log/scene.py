@@ -26,6 +26,7 @@ frames only (no meshes, no arrows: both need the planform).
 
 from __future__ import annotations
 
+import os
 from dataclasses import dataclass
 
 import numpy as np
@@ -263,8 +264,6 @@ def _load_wing(condition: dict):
     name = condition.get("wing")
     if not isinstance(name, str):
         return None, None
-    import os
-
     from robowing.kinematics.config import InputError, resolve_data_path
     from robowing.rig.wing import load_wing
 
