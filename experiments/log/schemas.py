@@ -11,6 +11,7 @@ schemas as a ``.proto``.
 
 from __future__ import annotations
 
+import functools
 import struct
 from typing import Any
 
@@ -119,6 +120,7 @@ def file_descriptor_set() -> bytes:
 # Protobuf wire format, written directly (the tests check it against the protobuf runtime).
 
 
+@functools.lru_cache(maxsize=4096)
 def _varint(n: int) -> bytes:
     out = bytearray()
     while True:

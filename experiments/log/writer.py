@@ -9,6 +9,7 @@ samples alone.
 
 from __future__ import annotations
 
+import functools
 import os
 import struct
 import tempfile
@@ -139,16 +140,25 @@ def _chunk_index_record(t0, t1, start, chunk_length, offsets: Mapping[int, int],
     return struct.pack("<BQ", Opcode.CHUNK_INDEX, len(body)) + body
 
 
+@functools.lru_cache(maxsize=16384)
+def _text(x: str) -> bytes:
+    """An MCAP string: its UTF-8 length (u32) and bytes (cached: the keys and most values of the
+    channels' metadata are the same in every run)."""
+    b = x.encode()
+    return struct.pack("<I", len(b)) + b
+
+
 def _channel_record(cid: int, schema_id: int, topic: str, metadata: Mapping[str, str]) -> bytes:
     """An MCAP channel record (opcode, length, body) with ``metadata`` in key order, laid out
     with ``struct`` as ``mcap.records.Channel.write`` lays it out (tested byte for byte)."""
-    def text(x: str) -> bytes:
-        b = x.encode()
-        return struct.pack("<I", len(b)) + b
-
-    meta = b"".join(text(k) + text(v) for k, v in sorted(metadata.items()))
-    body = struct.pack("<HH", cid, schema_id) + text(topic) + text("protobuf") + struct.pack("<I", len(meta)) + meta
+    meta = b"".join([_text(k) + _text(v) for k, v in sorted(metadata.items())])
+    body = struct.pack("<HH", cid, schema_id) + _text(topic) + _text("protobuf") + struct.pack("<I", len(meta)) + meta
     return struct.pack("<BQ", Opcode.CHANNEL, len(body)) + body
+
+
+@functools.lru_cache(maxsize=1024)
+def _shape_json(shape: tuple[int, ...]) -> str:
+    return to_json(list(shape))
 
 
 def _plan_encodings(record: RunRecord, arrays: Mapping[str, np.ndarray], stored: dict[str, str]) -> tuple[dict, dict]:
@@ -487,7 +497,7 @@ class SweepWriter:
             wire = "int32" if name in codes else stored  # ADC codes or a sum's residual on the wire; the reader returns float32
             meta = {
                 "run_id": run_id, "channel": name, "role": "time" if name == "t_s" else "array",
-                "dtype": arr.dtype.name, "stored_dtype": wire, "shape": to_json(list(arr.shape)),
+                "dtype": arr.dtype.name, "stored_dtype": wire, "shape": _shape_json(arr.shape),
             } | channel_units(name, arr.shape) | extra  # fmt: skip
             cid = self._channel(f"/{run_id}/{name}", 1, meta)
             entry = {"name": name, "topic": f"/{run_id}/{name}", "dtype": arr.dtype.name, "stored_dtype": wire, "shape": list(arr.shape)}
