@@ -214,12 +214,13 @@ def _varints(values: np.ndarray) -> tuple[np.ndarray, np.ndarray | int]:
     # (exact integer comparisons, no float log2).
     top = int(v.max()) if v.size else 0
     width = 1 + int(np.count_nonzero(top >= _VARINT_STEPS))
-    lengths = 1 + np.count_nonzero(v[:, None] >= _VARINT_STEPS[None, : width - 1], axis=1).astype(np.int64) if width > 1 else 1
     groups = ((v[:, None] >> (np.arange(width, dtype=np.uint64) * np.uint64(7))) & np.uint64(0x7F)).astype(np.uint8)
-    if width > 1:
-        groups[np.arange(width)[None, :] < (np.reshape(lengths, (-1, 1)) - 1)] |= 0x80
-        if lengths.min() == width:
-            lengths = width
+    if width == 1:
+        return groups, 1
+    lengths = 1 + np.searchsorted(_VARINT_STEPS[: width - 1], v, side="right").astype(np.int64)
+    np.bitwise_or(groups, 0x80, out=groups, where=np.arange(width)[None, :] < (lengths[:, None] - 1))
+    if lengths.min() == width:
+        return groups, width
     return groups, lengths
 
 
@@ -374,6 +375,10 @@ def timestamp(cols_n: int, t_ns: np.ndarray) -> Columns:
     return Columns(cols_n).varint(1, t_ns // np.uint64(1_000_000_000)).varint(2, t_ns % np.uint64(1_000_000_000))
 
 
+#: Shepperd's rows: for pivot x, y, z, w, the indices into (c0 c1 c2 c3 s01 s02 s12 d21 d02 d10).
+_PIVOT_TERMS = np.array([[0, 4, 5, 7], [4, 1, 6, 8], [5, 6, 2, 9], [7, 8, 9, 3]])
+
+
 def quaternions_xyzw(R: np.ndarray) -> np.ndarray:
     """(…, 4) unit quaternions (x, y, z, w), w ≥ 0, of rotation matrices ``R`` (…, 3, 3)
     (Shepperd's method: the largest of 4x², 4y², 4z², 4w² is the pivot, so no division by a
@@ -384,12 +389,10 @@ def quaternions_xyzw(R: np.ndarray) -> np.ndarray:
     cand = np.stack([1 + 2 * m00 - tr, 1 + 2 * m11 - tr, 1 + 2 * m22 - tr, 1 + tr], axis=-1)
     d21, d02, d10 = R[..., 2, 1] - R[..., 1, 2], R[..., 0, 2] - R[..., 2, 0], R[..., 1, 0] - R[..., 0, 1]
     s01, s02, s12 = R[..., 0, 1] + R[..., 1, 0], R[..., 0, 2] + R[..., 2, 0], R[..., 1, 2] + R[..., 2, 1]
-    c0, c1, c2, c3 = np.moveaxis(cand, -1, 0)
-    by_pivot = np.stack([
-        np.stack([c0, s01, s02, d21], -1), np.stack([s01, c1, s12, d02], -1),
-        np.stack([s02, s12, c2, d10], -1), np.stack([d21, d02, d10, c3], -1),
-    ], axis=-2)  # (…, pivot, 4), each row divided by 2 sqrt(its pivot's candidate) below
+    # The row of each pivot (divided by 2 sqrt(its pivot's candidate) below), picked from the ten
+    # distinct terms: c0 c1 c2 c3 s01 s02 s12 d21 d02 d10.
+    terms = np.concatenate([cand, np.stack([s01, s02, s12, d21, d02, d10], axis=-1)], axis=-1)
     k = np.argmax(cand, axis=-1)
-    q = np.take_along_axis(by_pivot, k[..., None, None], axis=-2)[..., 0, :]
+    q = np.take_along_axis(terms, _PIVOT_TERMS[k], axis=-1)
     q /= 2.0 * np.sqrt(np.take_along_axis(cand, k[..., None], axis=-1))
     return q * np.where(q[..., 3:4] < 0, -1.0, 1.0)
