@@ -9,6 +9,7 @@ samples alone.
 
 from __future__ import annotations
 
+import functools
 import os
 import struct
 import tempfile
@@ -21,17 +22,18 @@ import numpy as np
 import zstandard
 from mcap.data_stream import RecordBuilder
 from mcap.opcode import Opcode
-from mcap.records import Channel, Chunk, ChunkIndex, DataEnd, Footer, Header, Metadata, MetadataIndex, Schema, SummaryOffset
+from mcap.records import DataEnd, Footer, Header, Metadata, MetadataIndex, Schema, SummaryOffset
 
 from robowing.experiments.log.layout import (
     LogError, FORMAT, MAGIC, MAX_CHANNEL_ID, MEASURED_CHANNEL, MESSAGE_HEADER, PLOT_CHANNELS, PLOT_MEANS, RUN_METADATA,
     CRC_KEY, calibrated_values, channel_units, encode_map, entries_crc, library_name, plot_topic, quantised_values, software_versions,
-    stored_dtype, times_ns, to_json,
+    stored_dtype, summed_prediction, summed_residual, times_ns, to_json,
 )  # fmt: skip
+from robowing.experiments.log.display import TOLERANCE, check_viewer_rate, display_rows, display_step
 from robowing.experiments.output_files import atomic_output
 from robowing.experiments.log import foxglove
 from robowing.experiments.log.scene import run_scene
-from robowing.experiments.log.schemas import ARRAY_BATCH, AXIS_SAMPLE, FILTERS, VECTOR_SAMPLE, encode_batch, file_descriptor_set, pack_values
+from robowing.experiments.log.schemas import ARRAY_BATCH, AXIS_SAMPLE, FILTERS, VECTOR_SAMPLE, encode_batch, file_descriptor_set, pack_smallest
 from robowing.experiments.record import RunRecord
 from robowing.kinematics.config import InputError
 
@@ -103,20 +105,60 @@ def _message_index(channel_id: int, times_ns: np.ndarray, offsets: np.ndarray) -
 
 
 #: Rows of a batch the packing is chosen on (see :func:`_packed_batch`).
-_CHOICE_ROWS = 512
+_CHOICE_ROWS = 128
 
 
 def _packed_batch(zstd, first_row: int, rows: np.ndarray, t0_s: float, stored: str) -> bytes:
-    """The batch packed the way (``log.schemas.FILTERS``) that compresses smaller, measured on
-    its first :data:`_CHOICE_ROWS` rows (a tenth of the cost of compressing it both ways, the
-    same choice on the default sweep's channels): the delta helps smooth signals (the true
-    wrenches, the kinematics, the filtered measurement: ~half the bytes) and costs noisy ones
-    (the gauges)."""
+    """The batch packed the way (``log.schemas.FILTERS``) whose values need the fewest bits on
+    :data:`_CHOICE_ROWS` rows from its middle (the start is the wing at rest):
+    ``log.schemas.pack_smallest``. The first difference suits the filtered measurement, the
+    second and third the smoother signals (the true wrenches, the kinematics), and the gauges'
+    noise wants few. (``zstd``: unused, kept for callers.)"""
     if stored == "bool":
         return encode_batch(first_row, rows, t0_s, stored)
-    head = np.asarray(rows[:_CHOICE_ROWS], dtype=stored)
-    sizes = [len(zstd.compress(pack_values(head, f))) for f in FILTERS]
-    return encode_batch(first_row, rows, t0_s, stored, FILTERS[int(np.argmin(sizes))])
+    best, packed = pack_smallest(rows, stored, _CHOICE_ROWS)
+    return encode_batch(first_row, rows, t0_s, stored, best, packed)
+
+
+def _chunk_head(t0: int, t1: int, uncompressed_size: int, uncompressed_crc: int, compressed_size: int) -> bytes:
+    """An MCAP zstd chunk record up to its compressed records (opcode, length, times, sizes, CRC,
+    compression, the records' length), as ``mcap.records.Chunk.write`` lays it out (tested byte
+    for byte): the compressed bytes are written after it, never copied into a record buffer."""
+    body = struct.pack("<QQQII", t0, t1, uncompressed_size, uncompressed_crc, 4) + b"zstd" + struct.pack("<Q", compressed_size)
+    return struct.pack("<BQ", Opcode.CHUNK, len(body) + compressed_size) + body
+
+
+def _chunk_index_record(t0, t1, start, chunk_length, offsets: Mapping[int, int], index_length, compressed_size, uncompressed_size) -> bytes:
+    """An MCAP chunk index record (zstd), as ``mcap.records.ChunkIndex.write`` lays it out
+    (tested byte for byte), the message-index offsets in ``offsets``' order."""
+    entries = np.empty(len(offsets), dtype=[("id", "<u2"), ("offset", "<u8")])
+    entries["id"], entries["offset"] = list(offsets.keys()), list(offsets.values())
+    body = (
+        struct.pack("<QQQQI", t0, t1, start, chunk_length, entries.nbytes) + entries.tobytes()
+        + struct.pack("<QI", index_length, 4) + b"zstd" + struct.pack("<QQ", compressed_size, uncompressed_size)
+    )  # fmt: skip
+    return struct.pack("<BQ", Opcode.CHUNK_INDEX, len(body)) + body
+
+
+@functools.lru_cache(maxsize=16384)
+def _text(x: str) -> bytes:
+    """An MCAP string: its UTF-8 length (u32) and bytes (cached: the keys and most values of the
+    channels' metadata are the same in every run)."""
+    b = x.encode()
+    return struct.pack("<I", len(b)) + b
+
+
+def _channel_record(cid: int, schema_id: int, topic: str, metadata: Mapping[str, str]) -> bytes:
+    """An MCAP channel record (opcode, length, body) with ``metadata`` in key order, laid out
+    with ``struct`` as ``mcap.records.Channel.write`` lays it out (tested byte for byte)."""
+    meta = b"".join([_text(k) + _text(v) for k, v in sorted(metadata.items())])
+    body = struct.pack("<HH", cid, schema_id) + _text(topic) + _text("protobuf") + struct.pack("<I", len(meta)) + meta
+    return struct.pack("<BQ", Opcode.CHANNEL, len(body)) + body
+
+
+@functools.lru_cache(maxsize=1024)
+def _shape_json(shape: tuple[int, ...]) -> str:
+    return to_json(list(shape))
 
 
 def _plan_encodings(record: RunRecord, arrays: Mapping[str, np.ndarray], stored: dict[str, str]) -> tuple[dict, dict]:
@@ -149,7 +191,32 @@ def _plan_encodings(record: RunRecord, arrays: Mapping[str, np.ndarray], stored:
             continue
         if values.shape == arr.shape and np.array_equal(values.astype(np.float32), np.asarray(arr).astype(np.float32)):
             meta[name] = {"calibrated_from": src, "bias_json": to_json(enc["bias"]), "matrix_json": to_json(enc["matrix"])}
+    for name, enc in record.encodings.items():
+        arr, terms = arrays.get(name), enc.get("sum_of")
+        if arr is None or stored.get(name) != "float32" or not _plain_terms(terms, arrays, stored, record.encodings, meta, arr.shape):
+            continue
+        prediction = summed_prediction(arrays, terms)
+        codes[name] = summed_residual(np.asarray(arr).astype(np.float32), prediction)  # exact whatever the sum gives
+        meta[name] = {"sum_of_json": to_json(terms)}
     return codes, meta
+
+
+def _plain_terms(terms, arrays, stored, encodings, planned, shape) -> bool:
+    """Whether ``terms`` (``[[channel, columns], ...]``) name float32 channels stored as their
+    values (no encoding of their own) whose columns give ``shape``."""
+    try:
+        terms = [(str(n), [int(c) for c in cols]) for n, cols in terms]
+    except (TypeError, ValueError):
+        return False
+    if not terms:
+        return False
+    for n, cols in terms:
+        src = arrays.get(n)
+        if src is None or stored.get(n) != "float32" or n in planned or "sum_of" in encodings.get(n, {}) or src.ndim != 2:
+            return False
+        if src.shape[0] != shape[0] or len(shape) != 2 or len(cols) != shape[1] or not all(0 <= c < src.shape[1] for c in cols):
+            return False
+    return True
 
 
 class PartMismatch(ValueError):
@@ -205,6 +272,9 @@ class SweepWriter:
 
     def __init__(self, stream: BinaryIO, metadata: Mapping[str, Any]):
         self._out = stream
+        # The viewer copies' rate (log.display), part of the sweep's metadata so that a part,
+        # a resumed sweep and a recovered file write the copies as the sweep did.
+        self._viewer_rate = check_viewer_rate(metadata.get("viewer_rate", "auto"))
         # Level 1, not the default 3: measured on the default sweep's chunks, 40 % less time for 5 %
         # more bytes (0.59 vs 0.56 of the raw size); compression was the largest part of writing
         # a run. One compressor per writer (not thread-safe).
@@ -236,6 +306,7 @@ class SweepWriter:
         self._write(rb.end())
         meta = dict(metadata)
         meta["format"] = FORMAT
+        meta["viewer_rate"] = self._viewer_rate
         meta.setdefault("software", software_versions())
         self._metadata("robowing.sweep", meta)
 
@@ -270,10 +341,7 @@ class SweepWriter:
         cid = self._last_channel_id + 1
         if cid > MAX_CHANNEL_ID:
             raise InputError(f"sweep log: more than {MAX_CHANNEL_ID} channels; split the protocol into several files")
-        ch = Channel(id=cid, topic=topic, message_encoding="protobuf", schema_id=schema_id, metadata=dict(sorted(metadata.items())))
-        rb = RecordBuilder()
-        ch.write(rb)
-        self._channel_record(cid, rb.end())
+        self._channel_record(cid, _channel_record(cid, schema_id, topic, metadata))
         return cid
 
     def _channel_record(self, cid: int, data) -> None:
@@ -308,14 +376,11 @@ class SweepWriter:
         t0, t1 = int(all_t.min()), int(all_t.max())
         self._end_time = max(self._end_time, t1)
         compressed = self._zstd.compress(records)
-        rb = RecordBuilder()
-        Chunk(
-            message_start_time=t0, message_end_time=t1, uncompressed_size=len(records),
-            uncompressed_crc=zlib.crc32(records), compression="zstd", data=compressed,
-        ).write(rb)  # fmt: skip
-        chunk = rb.end()
+        chunk = _chunk_head(t0, t1, len(records), zlib.crc32(records), len(compressed))
         start = self._pos
         self._write(chunk)
+        self._write(compressed)
+        chunk_length = len(chunk) + len(compressed)
         index_start = self._pos
         offsets = {}
         blobs = []
@@ -326,17 +391,11 @@ class SweepWriter:
             at += len(blob)
             blobs.append(blob)
         self._write(b"".join(blobs))
-        self._chunk_index(t0, t1, start, len(chunk), offsets, self._pos - index_start, len(compressed), len(records))
+        self._chunk_index(t0, t1, start, chunk_length, offsets, self._pos - index_start, len(compressed), len(records))
 
     def _chunk_index(self, t0, t1, start, chunk_length, offsets, index_length, compressed_size, uncompressed_size) -> None:
-        self._summary_record(
-            Opcode.CHUNK_INDEX,
-            ChunkIndex(
-                message_start_time=t0, message_end_time=t1, chunk_start_offset=start, chunk_length=chunk_length,
-                message_index_offsets=offsets, message_index_length=index_length,
-                compression="zstd", compressed_size=compressed_size, uncompressed_size=uncompressed_size,
-            )
-        )  # fmt: skip
+        self._summary[Opcode.CHUNK_INDEX].write(_chunk_index_record(t0, t1, start, chunk_length, offsets, index_length, compressed_size, uncompressed_size))
+        self._counts[Opcode.CHUNK_INDEX] += 1
 
     # -- runs -----------------------------------------------------------------------------
     def copy_run(self, part) -> str:
@@ -435,10 +494,10 @@ class SweepWriter:
         for name, arr in arrays.items():
             stored = stored_dtypes[name]
             extra = encoded_meta.get(name, {})
-            wire = "int32" if name in codes else stored  # ADC codes on the wire; the reader returns float32
+            wire = "int32" if name in codes else stored  # ADC codes or a sum's residual on the wire; the reader returns float32
             meta = {
                 "run_id": run_id, "channel": name, "role": "time" if name == "t_s" else "array",
-                "dtype": arr.dtype.name, "stored_dtype": wire, "shape": to_json(list(arr.shape)),
+                "dtype": arr.dtype.name, "stored_dtype": wire, "shape": _shape_json(arr.shape),
             } | channel_units(name, arr.shape) | extra  # fmt: skip
             cid = self._channel(f"/{run_id}/{name}", 1, meta)
             entry = {"name": name, "topic": f"/{run_id}/{name}", "dtype": arr.dtype.name, "stored_dtype": wire, "shape": list(arr.shape)}
@@ -446,21 +505,27 @@ class SweepWriter:
                 entry["encoding"] = "quantised"
             elif "calibrated_from" in extra:
                 entry["encoding"] = "calibrated"
+            elif "sum_of_json" in extra:
+                entry["encoding"] = "summed"
             listing.append(entry)
             if "calibrated_from" not in extra:  # a calibrated channel has no messages: recomputed on read
                 bulk.append((cid, name, codes.get(name, arr), wire))
         plots = []  # (channel id, sample rows, values (n, 3) in the viewer's unit)
         all_rows = np.arange(len(t_s), dtype=np.uint32)
         measured = arrays.get(MEASURED_CHANNEL)
+        ends: list[int] = []
         sources = [(name, arrays.get(name), all_rows, spec) for name, spec in PLOT_CHANNELS.items()]
         if measured is not None and measured.dtype == bool and measured.shape == t_s.shape and measured.any():
             # A level line is its two ends: the first and the last measured sample (a plot draws
             # the line between them; a message per sample cost ~3 MB of the default sweep).
             rows = all_rows[measured][[0, -1]]
+            ends = [int(r) for r in rows]
             for key, spec in PLOT_MEANS.items():
                 mean = np.asarray(record.summary.get(key, ()), dtype=float)
                 if mean.shape == (3,):
                     sources.append((f"pair/{key}", np.broadcast_to(mean, (len(rows), 3)), rows, spec))
+        freq = record.condition.get("freq_hz") if isinstance(record.condition, Mapping) else None
+        step = display_step(t_s, self._viewer_rate, freq if isinstance(freq, (int, float)) and not isinstance(freq, bool) else None)
         for name, values, rows, (kind, scale, unit) in sources:
             if values is None or values.shape != (len(rows), 3):
                 continue
@@ -468,11 +533,17 @@ class SweepWriter:
             fields = ("roll", "pitch", "yaw") if kind == "axis" else ("x", "y", "z")
             meta = {"run_id": run_id, "channel": name, "role": "plot", "unit": unit, "scale": repr(scale), "units": ",".join(f"{f}:{unit}" for f in fields),
                     "frame": "stroke plane S (docs/frames.md)"}  # fmt: skip
-            cid = self._channel(topic, 2 if kind == "axis" else 3, meta)
-            listing.append({"name": name, "topic": topic, "role": "plot", "unit": unit})
             # The values the array channels store (float32), scaled: what the viewer shows is
             # what the reader returns, and the unused low bits of the doubles compress away.
-            plots.append((cid, rows, np.asarray(values, dtype=np.float32).astype(np.float64) * scale))
+            xyz = np.asarray(values, dtype=np.float32).astype(np.float64) * scale
+            if rows is all_rows:  # an instantaneous copy: at the display rate (log.display)
+                meta |= {"display_step": str(step), "display_tolerance": repr(TOLERANCE), "viewer_rate": str(self._viewer_rate)}
+                if step > 1:
+                    rows = display_rows(t_s, xyz, step, ends).astype(np.uint32)
+                    xyz = xyz[rows]
+            cid = self._channel(topic, 2 if kind == "axis" else 3, meta)
+            listing.append({"name": name, "topic": topic, "role": "plot", "unit": unit})
+            plots.append((cid, rows, xyz))
 
         # Array channels: batches of rows, packed into chunks in channel order.
         parts, size = [], 0
