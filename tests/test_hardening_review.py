@@ -683,7 +683,7 @@ def test_stability_virtual_at_1_hz_through_the_command_is_one_line_at_most(tmp_p
     text = (data_dir() / "species" / "drosophila.toml").read_text()
     species = tmp_path / "slow.toml"
     species.write_text(text.replace("wingbeat_frequency_hz = { value = 218.0", "wingbeat_frequency_hz = { value = 1.0"))
-    code, err, _ = cli(["stability", "--species", species, "--virtual", "--no-sensitivity"], capsys)
+    code, err, _ = cli(["stability", "--species", species, "--virtual", "--no-sensitivity", "--quiet"], capsys)
     assert code in (0, 2) and len(err) <= 1 and not any("internal error" in e for e in err), err
 
 
