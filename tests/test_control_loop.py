@@ -292,7 +292,7 @@ def test_yes_goes_ahead_with_one_warning_line(capsys):
 
     from robowing.cli.flight_command import _check_cost
 
-    args = Namespace(wingbeats=100000, steps=32, ensemble=None, out="x.mcap", save=None, control="none", yes=True)
+    args = Namespace(wingbeats=100000, steps=32, ensemble=300, out="x.mcap", save=None, control="none", yes=True)
     _check_cost(args)  # no exception: the flight would go ahead
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "warning" in err[0] and "GB" in err[0]
