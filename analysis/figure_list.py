@@ -3,7 +3,7 @@ command checks ``--figure-formats`` before it fits, and ``analysis.figures`` dra
 
 from __future__ import annotations
 
-__all__ = ["figure_jobs", "check_formats", "FORMATS", "DEFAULT_FORMATS"]
+__all__ = ["figure_jobs", "plan_figures", "check_formats", "FORMATS", "DEFAULT_FORMATS"]
 
 #: Every format a fit's figure can be written in, and what ``--figures`` writes unless asked:
 #: PNG (SVG doubled the time of drawing).
@@ -30,3 +30,16 @@ def figure_jobs(result) -> list[tuple[str, str | None]]:
         if family_runs(result.runs, axis, "frequency", result.refs) or family_runs(result.runs, axis, "omega", result.refs):
             jobs += [("timecourse", axis), ("fit", axis)]
     return jobs + [("fcf", None), ("ablation", None)]
+
+
+def plan_figures(result, directory, formats) -> tuple:
+    """The output directory (created), the figures' jobs in the order their files are listed,
+    and the order to draw them in: the costliest first (time courses, then fits), so that
+    parallel workers finish together."""
+    from robowing.experiments.output_files import make_output_dir
+
+    d = make_output_dir(directory, "--figures")
+    check_formats(formats)
+    jobs = figure_jobs(result)
+    order = sorted(range(len(jobs)), key=lambda i: ("timecourse", "fit", "fcf", "ablation").index(jobs[i][0]))
+    return d, jobs, order

@@ -33,21 +33,13 @@ TIME_COURSE_CHANNELS = (
 
 
 def _warm_up() -> None:
-    """In the drawing process: import matplotlib and the figures, and draw one small figure, so the
-    font files, the text layout's caches and the PNG encoder are loaded before the first job."""
-    import io
-
-    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    """In the drawing process: import matplotlib, its Agg canvas, the PNG writer and the
+    figures, before the fork to the workers. (Drawing a figure here would not warm the
+    workers: matplotlib clears its font cache in a forked child.)"""
+    import PIL.PngImagePlugin  # noqa: F401 — imported by the first PNG otherwise
+    from matplotlib.backends.backend_agg import FigureCanvasAgg  # noqa: F401
 
     from robowing.analysis.figures import Figure  # noqa: F401 — the import is the point
-
-    fig = Figure(figsize=(2, 1.5), layout="constrained")
-    ax = fig.subplots()
-    ax.plot([0, 1], [0, 1], label="warm-up")
-    ax.set_title("warm-up · N·mm/Hz")
-    ax.legend()
-    FigureCanvasAgg(fig)
-    fig.savefig(io.BytesIO(), format="png", dpi=50)
 
 
 def trimmed_sweep(sweep, run_ids):
@@ -133,7 +125,7 @@ class FigureWorkers:
 
     def write(self, result, sweep, directory: str | os.PathLike, formats) -> list[Path]:
         """Every figure of ``result`` (``figures.write_figures``' files, in its order); once."""
-        from robowing.analysis.figures import plan_figures
+        from robowing.analysis.figure_list import plan_figures
 
         d, jobs, order = plan_figures(result, directory, formats)
         if self._proc is None or len(jobs) <= 1:

@@ -41,7 +41,7 @@ from matplotlib.figure import Figure
 
 from robowing.analysis.fct_theory import fct_instantaneous
 from robowing.analysis.figure_files import save_figure
-from robowing.analysis.figure_list import DEFAULT_FORMATS, FORMATS, check_formats, figure_jobs
+from robowing.analysis.figure_list import DEFAULT_FORMATS, FORMATS, check_formats, figure_jobs, plan_figures  # noqa: F401 — plan_figures: part of this module's API
 from robowing.analysis.fit_report import FitResult, time_course_run
 from robowing.analysis.fits import ROTATION_AXES, TRANSLATION_AXES, family_runs
 from robowing.analysis.model_comparison import family_kinematics, theory_inputs
@@ -319,17 +319,6 @@ def draw_job(result: FitResult, sweep: Sweep | None, d: Path, job: tuple[str, st
         else:
             fig, stem = ablation_figure(result), "ablation"
         return [] if fig is None else save_figure(fig, d, stem, formats=formats)
-
-
-def plan_figures(result: FitResult, directory: str | os.PathLike, formats) -> tuple[Path, list, list[int]]:
-    """The output directory (created), the figures' jobs in the order their files are listed,
-    and the order to draw them in: the costliest first (time courses, then fits), so that
-    parallel workers finish together."""
-    d = make_output_dir(directory, "--figures")
-    check_formats(formats)
-    jobs = figure_jobs(result)
-    order = sorted(range(len(jobs)), key=lambda i: ("timecourse", "fit", "fcf", "ablation").index(jobs[i][0]))
-    return d, jobs, order
 
 
 def write_figures(result: FitResult, sweep: Sweep, directory: str | os.PathLike, formats=DEFAULT_FORMATS, workers: int | None = None) -> list[Path]:
