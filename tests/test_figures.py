@@ -358,3 +358,24 @@ def test_flight_rates_imaginary_axis_spans_the_points_not_pi(tmp_path, monkeypat
     lo, hi = fig.axes[0].get_ylim()
     assert 0.15 < hi < 0.5 and -0.5 < lo < -0.15
     assert not any(np.isclose(abs(line.get_ydata()[0]), np.pi) for line in fig.axes[0].get_lines() if len(line.get_ydata()))
+
+
+def test_the_command_process_never_imports_matplotlib_the_drawing_process_does(ci_sweep_fit, tmp_path):
+    """`robowing fit --figures` leaves matplotlib's import to the process forked before the fit,
+    so that it happens beside the fit, not after it (analysis/figure_workers.py)."""
+    import subprocess
+    import sys
+
+    code = (
+        "import sys\n"
+        "from robowing.analysis.figure_workers import FigureWorkers\n"
+        "from robowing.api.fits import fit\n"
+        "with FigureWorkers(2) as w:\n"
+        f"    f = fit({str(ci_sweep_fit[1].path)!r})\n"
+        f"    files = w.write(f.result, f.sweep, {str(tmp_path / 'figs')!r}, ('png',))\n"
+        "print(len(files), 'matplotlib' in sys.modules)\n"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300, env={**os.environ, "MPLBACKEND": "Agg"})
+    assert out.returncode == 0, out.stderr
+    n, imported = out.stdout.split()
+    assert int(n) == 8 and imported == "False"
