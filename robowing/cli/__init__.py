@@ -104,6 +104,10 @@ def _as_typed(message: str, parser: argparse.ArgumentParser, args: argparse.Name
 
 
 def main(argv: list[str] | None = None) -> int:
+    args_in = sys.argv[1:] if argv is None else list(argv)
+    if args_in == ["--version"]:  # what argparse's version action prints, without building every parser (~50 ms)
+        print(f"robowing {__version__}")
+        return 0
     parser = build_parser()
     try:
         args = parser.parse_args(argv)
