@@ -28,7 +28,11 @@ def save_figure(fig, directory: Path, stem: str, *, dpi: int = 150, tight: bool 
     for ext in formats:
         final = Path(directory) / f"{stem}.{ext}"
         meta = {"Date": None} if ext == "svg" else {"Software": None}
+        # zlib level 3, not PIL's 6: the same pixels in half the encoding time (~40 of ~80 ms a
+        # fit figure), the files within a few per cent (the fits' 1 % smaller, the time
+        # courses' 2–4 % and the ablation's 16 % larger).
+        extra = {"pil_kwargs": {"compress_level": 3}} if ext == "png" else {}
         with atomic_output(final, "--figures") as tmp:  # a full disk: one line, no half figure
-            fig.savefig(tmp, format=ext, dpi=dpi, metadata=meta, bbox_inches="tight" if tight else None)
+            fig.savefig(tmp, format=ext, dpi=dpi, metadata=meta, bbox_inches="tight" if tight else None, **extra)
         out.append(final)
     return out

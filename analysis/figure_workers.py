@@ -98,6 +98,12 @@ class FigureWorkers:
         self._proc = None
         self._sent = False
         if self.n > 1 and "fork" in multiprocessing.get_all_start_methods():
+            # The fit's own modules (no matplotlib), imported here before the fork: the fit needs
+            # them anyway, and the drawing process then inherits them instead of importing them
+            # a second time on the core it shares with the fit.
+            import robowing.analysis.fit_report  # noqa: F401
+            import robowing.rig.reynolds  # noqa: F401
+
             ctx = multiprocessing.get_context("fork")
             mine, theirs = ctx.Pipe()
             self._proc = ctx.Process(target=_drawing_process, args=(theirs, mine, self.n), name="robowing-figures")
