@@ -34,12 +34,12 @@ def figure_jobs(result) -> list[tuple[str, str | None]]:
 
 def plan_figures(result, directory, formats) -> tuple:
     """The output directory (created), the figures' jobs in the order their files are listed,
-    and the order to draw them in: the costliest first (time courses, then fits), so that
-    parallel workers finish together."""
+    the order to draw them in (the costliest first: time courses, then fits, so that parallel
+    workers finish together) and ``formats`` checked (:func:`check_formats`)."""
     from robowing.experiments.output_files import make_output_dir
 
     d = make_output_dir(directory, "--figures")
-    check_formats(formats)
+    formats = check_formats(formats)
     jobs = figure_jobs(result)
     order = sorted(range(len(jobs)), key=lambda i: ("timecourse", "fit", "fcf", "ablation").index(jobs[i][0]))
-    return d, jobs, order
+    return d, jobs, order, formats

@@ -133,7 +133,7 @@ class FigureWorkers:
         """Every figure of ``result`` (``figures.write_figures``' files, in its order); once."""
         from robowing.analysis.figure_list import plan_figures
 
-        d, jobs, order = plan_figures(result, directory, formats)
+        d, jobs, order, formats = plan_figures(result, directory, formats)
         if self._proc is None or len(jobs) <= 1:
             from robowing.analysis.figures import draw_job
 
@@ -141,7 +141,7 @@ class FigureWorkers:
         from robowing.analysis.fit_report import time_course_run
 
         courses = {tc.run_id for axis in {a for k, a in jobs if k == "timecourse"} if (tc := time_course_run(result.runs, axis, result.refs))}
-        self._conn.send((result, trimmed_sweep(sweep, courses), d, jobs, order, tuple(formats)))
+        self._conn.send((result, trimmed_sweep(sweep, courses), d, jobs, order, formats))
         self._sent = True
         try:
             status, value = self._conn.recv()

@@ -41,7 +41,7 @@ from matplotlib.figure import Figure
 
 from robowing.analysis.fct_theory import fct_instantaneous
 from robowing.analysis.figure_files import save_figure
-from robowing.analysis.figure_list import DEFAULT_FORMATS, FORMATS, check_formats, figure_jobs, plan_figures  # noqa: F401 — plan_figures: part of this module's API
+from robowing.analysis.figure_list import DEFAULT_FORMATS, FORMATS, check_formats
 from robowing.analysis.fit_report import FitResult, time_course_run
 from robowing.analysis.fits import ROTATION_AXES, TRANSLATION_AXES, family_runs
 from robowing.analysis.model_comparison import family_kinematics, theory_inputs
@@ -303,7 +303,7 @@ def ablation_figure(result: FitResult) -> Figure | None:
 
 
 def draw_job(result: FitResult, sweep: Sweep | None, d: Path, job: tuple[str, str | None], formats) -> list[Path]:
-    """Draw one figure of :func:`plan_figures`' ``job`` into ``d``; returns its files (none when
+    """Draw one figure of ``figure_list.plan_figures``' ``job`` into ``d``; returns its files (none when
     the sweep has nothing for it). ``sweep`` is read only by the time courses."""
     kind, axis = job
     with warnings.catch_warnings():

@@ -55,6 +55,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from robowing.kinematics.frames import LEVI_CIVITA as _EPS
 from robowing.kinematics.trajectory import SIDES
 
 __all__ = ["FusedTables", "fused_tables", "fused_rhs", "fused_aero_wrench", "QUAD_PAIRS"]
@@ -288,9 +289,6 @@ def _skew(v) -> np.ndarray:
     return out
 
 
-_EPS = np.zeros((3, 3, 3))
-_EPS[0, 1, 2] = _EPS[1, 2, 0] = _EPS[2, 0, 1] = 1.0
-_EPS[0, 2, 1] = _EPS[2, 1, 0] = _EPS[1, 0, 2] = -1.0
 
 
 def _outer(x, y) -> np.ndarray:
@@ -412,24 +410,24 @@ def _folded_coefficients(cs):
     which pays off on the rig's long arrays; they agree to a few units in the last place); None
     for any other set (its own ``lift_drag`` is called). tests/test_flight_fused.py checks both
     against ``lift_drag`` over all angles."""
-    from robowing.rig.coefficients import _CD_SHIFT, _CL_SHIFT, Dickinson1999, HelmboldBlasius
+    from robowing.rig.coefficients import _CD_FIT, _CD_SHIFT, _CL_FIT, _CL_SHIFT, Dickinson1999, HelmboldBlasius
 
     if type(cs) is Dickinson1999:
+        (l0, l1, kl), (d0, d1, kd) = _CL_FIT, _CD_FIT
+        cl0, cd0 = kl * (0.5 * np.pi) - _CL_SHIFT, kd * (0.5 * np.pi) - _CD_SHIFT
 
-        cl0, cd0 = 2.13 * (0.5 * np.pi) - _CL_SHIFT, 2.04 * (0.5 * np.pi) - _CD_SHIFT
-
-        def dickinson(a_off, sign):  # C_L = 0.225 + 1.58 sin(2.13 α − 7.20°), C_D = 1.92 − 1.55 cos(2.04 α − 9.82°)
-            cl = np.multiply(a_off, -2.13)
+        def dickinson(a_off, sign):  # C_L = L0 + L1 sin(k_L α − 7.20°), C_D = D0 − D1 cos(k_D α − 9.82°)
+            cl = np.multiply(a_off, -kl)
             cl += cl0
             np.sin(cl, out=cl)
-            cl *= 1.58
-            cl += 0.225
+            cl *= l1
+            cl += l0
             cl *= sign
-            cd = np.multiply(a_off, -2.04)
+            cd = np.multiply(a_off, -kd)
             cd += cd0
             np.cos(cd, out=cd)
-            cd *= -1.55
-            cd += 1.92
+            cd *= -d1
+            cd += d0
             return cl, cd
 
         return dickinson

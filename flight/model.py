@@ -48,7 +48,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from robowing.kinematics.config import InputError, require_choice, require_range
-from robowing.kinematics.frames import euler_to_quat, quat_to_euler, quat_to_matrix
+from robowing.kinematics.frames import LEVI_CIVITA as _EPS, euler_to_quat, quat_to_euler, quat_to_matrix
 from robowing.kinematics.trajectory import SIDES, wing_frames
 from robowing.flight.controls import FlightControls
 from robowing.flight.fused import fused_aero_wrench, fused_rhs
@@ -200,11 +200,6 @@ def _wing_mass_sums(tables: dict, r_b: np.ndarray, m: np.ndarray, pos_wing: np.n
         H += np.einsum("k,pki->pi", m, np.cross(rho, rho_dd))
         h_rel += np.einsum("k,pki->pi", m, np.cross(rho, rho_d))
     return {"S": S, "Sd": Sd, "Sdd": Sdd, "J": J, "C": C, "H": H, "h_rel": h_rel}
-
-
-_EPS = np.zeros((3, 3, 3))
-_EPS[0, 1, 2] = _EPS[1, 2, 0] = _EPS[2, 0, 1] = 1.0
-_EPS[0, 2, 1] = _EPS[2, 1, 0] = _EPS[1, 0, 2] = -1.0
 
 
 def rigid_wing_mass_sums(tables: dict, r_b: np.ndarray, m: np.ndarray, pos_wing: np.ndarray) -> dict:
@@ -520,7 +515,7 @@ class FlightModel:
         Evaluated by the fused path (``flight.fused``: both wings' strips in one set of array
         operations, from tables built once per model), equal to :meth:`rhs_reference` to
         rounding (tests/test_flight_fused.py); the reference where :meth:`uses_fused` says no."""
-        if self._R.shape[1] != self.n_phase:
+        if not self.uses_fused():
             return self.rhs_reference(j, X)
         return fused_rhs(self, j, X)
 

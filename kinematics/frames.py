@@ -16,6 +16,7 @@ from __future__ import annotations
 import numpy as np
 
 __all__ = [
+    "LEVI_CIVITA",
     "MIRROR_Y",
     "rot_x",
     "rot_y",
@@ -170,6 +171,13 @@ def quat_to_euler(q) -> np.ndarray:
     theta = -np.arcsin(np.clip(R[..., 2, 0], -1.0, 1.0))
     psi = np.arctan2(R[..., 1, 0], R[..., 0, 0])
     return np.stack([phi, theta, psi], axis=-1)
+
+
+#: The Levi-Civita symbol ε_ijk (3, 3, 3): ``(a × b)_i = ε_ijk a_j b_k`` in einsum form.
+LEVI_CIVITA = np.zeros((3, 3, 3))
+LEVI_CIVITA[0, 1, 2] = LEVI_CIVITA[1, 2, 0] = LEVI_CIVITA[2, 0, 1] = 1.0
+LEVI_CIVITA[0, 2, 1] = LEVI_CIVITA[2, 1, 0] = LEVI_CIVITA[1, 0, 2] = -1.0
+LEVI_CIVITA.flags.writeable = False
 
 
 def empty_columns(shape) -> np.ndarray:

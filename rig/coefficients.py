@@ -44,6 +44,11 @@ class CoefficientSet(Protocol):
 
 _CL_SHIFT = np.deg2rad(7.20)
 _CD_SHIFT = np.deg2rad(9.82)
+#: Dickinson 1999's fits, ``C_L = L0 + L1 sin(k_L α − 7.20°)``, ``C_D = D0 − D1 cos(k_D α − 9.82°)``:
+#: (offset, amplitude, angle factor) of each; read by ``Dickinson1999`` and by the free-flight
+#: model's fused kernel (``flight.fused``), so the published numbers stand in one place.
+_CL_FIT = (0.225, 1.58, 2.13)
+_CD_FIT = (1.92, 1.55, 2.04)
 
 
 def _fold(alpha_rad):
@@ -71,13 +76,14 @@ class Dickinson1999:
         folded, sign = _fold(alpha_rad)
         # kinematics.trig.sin_cos: one vectorised tangent, several times cheaper than numpy's
         # scalar float64 sin and cos (each fit needs one of the pair), within 3.3e-16.
-        cl = sin_cos(2.13 * folded - _CL_SHIFT)[0]
-        cl *= 1.58
-        cl += 0.225
+        (l0, l1, kl), (d0, d1, kd) = _CL_FIT, _CD_FIT
+        cl = sin_cos(kl * folded - _CL_SHIFT)[0]
+        cl *= l1
+        cl += l0
         cl *= sign
-        cd = sin_cos(2.04 * folded - _CD_SHIFT)[1]
-        cd *= -1.55
-        cd += 1.92
+        cd = sin_cos(kd * folded - _CD_SHIFT)[1]
+        cd *= -d1
+        cd += d0
         return cl, cd
 
     def lift(self, alpha_rad):

@@ -249,22 +249,31 @@ def _tiny_protocol(tmp_path: Path) -> Path:
     return p
 
 
-@pytest.mark.parametrize("what", ["folder-link", "part-link", "part-dir"])
-def test_a_sweep_refuses_links_and_directories_in_its_parts_folder(what, tmp_path, capsys):
+def _plant_parts(what: str, parts, part: str, tmp_path):
+    """A parts folder that is a link to someone else's folder (``folder-link``), or holds a link
+    to someone else's file (``part-link``) or a directory (``part-dir``) under the part name
+    ``part``; returns the someone-else folder, whose file must survive."""
     elsewhere = tmp_path / "elsewhere"
     elsewhere.mkdir()
-    (elsewhere / "00000.mcap").write_text("someone else's")
-    out = tmp_path / "x.mcap"
-    parts = parts_dir(out)
+    (elsewhere / part).write_text("someone else's")
     if what == "folder-link":
         parts.symlink_to(elsewhere)
     else:
         parts.mkdir()
-        (parts / "manifest.json").write_text("{}")
         if what == "part-link":
-            (parts / "00000.mcap").symlink_to(elsewhere / "00000.mcap")
+            (parts / part).symlink_to(elsewhere / part)
         else:
-            (parts / "00000.mcap").mkdir()
+            (parts / part).mkdir()
+    return elsewhere
+
+
+@pytest.mark.parametrize("what", ["folder-link", "part-link", "part-dir"])
+def test_a_sweep_refuses_links_and_directories_in_its_parts_folder(what, tmp_path, capsys):
+    out = tmp_path / "x.mcap"
+    parts = parts_dir(out)
+    elsewhere = _plant_parts(what, parts, "00000.mcap", tmp_path)
+    if what != "folder-link":
+        (parts / "manifest.json").write_text("{}")
     argv = ["sweep", "--protocol", _tiny_protocol(tmp_path), "--out", out, "--quiet", "--workers", "1"]
     if what != "folder-link":
         argv.append("--force")
@@ -279,19 +288,8 @@ def test_a_sweep_refuses_links_and_directories_in_its_parts_folder(what, tmp_pat
 @pytest.mark.parametrize("what", ["folder-link", "part-link", "part-dir"])
 def test_a_study_refuses_links_and_directories_in_its_parts_folder(what, tmp_path, client):
     spec = load_study(write_spec(tmp_path / "s.toml"))
-    elsewhere = tmp_path / "elsewhere"
-    elsewhere.mkdir()
-    (elsewhere / "0000000000-0000000001.parquet").write_text("someone else's")
     out = tmp_path / "x.parquet"
-    parts = parts_dir(out)
-    if what == "folder-link":
-        parts.symlink_to(elsewhere)
-    else:
-        parts.mkdir()
-        if what == "part-link":
-            (parts / "0000000000-0000000001.parquet").symlink_to(elsewhere / "0000000000-0000000001.parquet")
-        else:
-            (parts / "0000000000-0000000001.parquet").mkdir()
+    elsewhere = _plant_parts(what, parts_dir(out), "0000000000-0000000001.parquet", tmp_path)
     with pytest.raises(InputError, match="symbolic link" if "link" in what else "a directory in the name of a part"):
         run_study(spec, out, client=client, resume=True, progress=False)
     assert (elsewhere / "0000000000-0000000001.parquet").read_text() == "someone else's"
