@@ -19,7 +19,7 @@ import numpy as np
 from google.protobuf import descriptor_pb2
 
 __all__ = ["PACKAGE", "ARRAY_BATCH", "AXIS_SAMPLE", "VECTOR_SAMPLE", "VALUE_FIELDS", "WIDEN", "SAMPLE_FIELDS",
-           "FILTERS", "file_descriptor_set", "encode_batch", "decode_batch", "pack_values", "packed_variants", "pack_smallest", "unpack_values"]  # fmt: skip
+           "FILTERS", "file_descriptor_set", "encode_batch", "decode_batch", "pack_values", "pack_smallest", "unpack_values"]  # fmt: skip
 
 PACKAGE = "robowing.log"
 ARRAY_BATCH = f"{PACKAGE}.ArrayBatch"
@@ -193,22 +193,6 @@ def pack_values(rows: np.ndarray, filter_: str) -> bytes:
     if np.asarray(rows).size == 0:
         return b""
     return _planes(_differenced(_columns_uint(rows), _DELTA_ORDER[filter_]))
-
-
-def packed_variants(rows: np.ndarray) -> dict[str, bytes]:
-    """:func:`pack_values` of ``rows`` with every filter of :data:`FILTERS`, each difference
-    built on the previous one."""
-    return {f: _planes(u) if u.size else b"" for f, u in _variants(rows).items()}
-
-
-def _variants(rows: np.ndarray) -> dict[str, np.ndarray]:
-    u = _columns_uint(rows)
-    out = {}
-    for f in FILTERS:
-        if _DELTA_ORDER[f]:
-            u = _differenced(u, 1)
-        out[f] = u
-    return out
 
 
 def pack_smallest(rows: np.ndarray, dtype, sample_rows: int) -> tuple[str, bytes]:

@@ -33,7 +33,7 @@ from robowing.experiments.log.display import TOLERANCE, check_viewer_rate, displ
 from robowing.experiments.output_files import atomic_output
 from robowing.experiments.log import foxglove
 from robowing.experiments.log.scene import run_scene
-from robowing.experiments.log.schemas import ARRAY_BATCH, AXIS_SAMPLE, FILTERS, VECTOR_SAMPLE, encode_batch, file_descriptor_set, pack_smallest
+from robowing.experiments.log.schemas import ARRAY_BATCH, AXIS_SAMPLE, VECTOR_SAMPLE, encode_batch, file_descriptor_set, pack_smallest
 from robowing.experiments.record import RunRecord
 from robowing.kinematics.config import InputError
 
@@ -108,12 +108,12 @@ def _message_index(channel_id: int, times_ns: np.ndarray, offsets: np.ndarray) -
 _CHOICE_ROWS = 128
 
 
-def _packed_batch(zstd, first_row: int, rows: np.ndarray, t0_s: float, stored: str) -> bytes:
+def _packed_batch(first_row: int, rows: np.ndarray, t0_s: float, stored: str) -> bytes:
     """The batch packed the way (``log.schemas.FILTERS``) whose values need the fewest bits on
     :data:`_CHOICE_ROWS` rows from its middle (the start is the wing at rest):
     ``log.schemas.pack_smallest``. The first difference suits the filtered measurement, the
     second and third the smoother signals (the true wrenches, the kinematics), and the gauges'
-    noise wants few. (``zstd``: unused, kept for callers.)"""
+    noise wants few."""
     if stored == "bool":
         return encode_batch(first_row, rows, t0_s, stored)
     best, packed = pack_smallest(rows, stored, _CHOICE_ROWS)
@@ -553,7 +553,7 @@ class SweepWriter:
             blobs, t_list, off_list, at = [], [], [], 0
             for seq, r0 in enumerate(range(0, len(arr), step)):
                 t_ns = int(times[r0])
-                msg = _message_record(cid, seq, t_ns, _packed_batch(self._zstd, r0, arr[r0 : r0 + step], float(t_s[r0]), stored))
+                msg = _message_record(cid, seq, t_ns, _packed_batch(r0, arr[r0 : r0 + step], float(t_s[r0]), stored))
                 blobs.append(msg)
                 t_list.append(t_ns)
                 off_list.append(at)
